@@ -387,3 +387,49 @@ def test_fixed_flux_with_a_layer_below_h_min_periods_go_as_J0_to_the_minus_1_7()
     assert periods[0.2] * 0.2 > periods[0.3] * 0.3 > periods[0.45] * 0.45  # mass per avalanche falls with J0
     out, starts = _fed_chute(1.0, 1000.0)
     assert starts.size <= 1 and np.abs(out[-300:] - 1.0).max() < 1e-6
+
+
+# Second look (docs/order_parameter.md, "Fixed flux: second look"): the inlet condition, and the steady creep state.
+def _literal_chute(J0, L, dx, inlet_A=("flux", 1.5)):
+    return OrderParameter1D(h=3.0, A=0.0, dx=dx, cells=int(round(L / dx)), delta0=1.2, beta=0.25, alpha=0.025,
+                            left={"flux": J0}, right="outflow", dt_max=0.2, delta_range=(0.5, 1.8), seed=1e-6,
+                            inlet_A=inlet_A)
+
+
+def test_fixed_flux_inlet_literal_condition_has_a_grid_limit_the_default_does_not():
+    # J0 fed into a resting solid with dA/dx = 0 cannot leave the first cell once the unstable region (one cell)
+    # is narrower than the diffusive nucleus: a one-cell tower (h[0] = 70 at dx = 0.125, t = 600; 4.0 at 0.5).
+    # The lecture's literal inlet J = alpha A h^3 = J0 (A on the face = J0/(alpha h0^3)) converges.
+    towers = []
+    for dx in (0.5, 0.125):
+        s = _literal_chute(0.02, 40.0, dx, inlet_A=None)
+        s.advance(600.0)
+        towers.append(s.h[0])
+    assert towers[1] > 10.0 * towers[0] > 30.0
+    xs = np.arange(0.0, 10.0, 0.5)
+    prof = {}
+    for dx in (0.25, 0.125):
+        s = _literal_chute(0.02, 40.0, dx)
+        s.advance(600.0)
+        prof[dx] = np.interp(xs, s.x, s.h)
+    assert np.abs(prof[0.25] - prof[0.125]).max() < 0.01 * 3.0
+
+
+def test_fixed_flux_small_flux_is_steady_creep_on_the_unstable_branch():
+    # On a chute shorter than L* = pi/(2 sqrt(a A-)) (27.7 at J0 = 0.005) a small feed does not give avalanches:
+    # the whole layer creeps steadily, outflow = J0, with Lambda < 0 everywhere (a linearly stable solid, h just
+    # below h_c(1.2) = 3.512) and A on the unstable middle branch A-(h, delta), carrying J = J0.
+    J0 = 0.005
+    s = _literal_chute(J0, 20.0, 0.25)
+    s.advance(100.0 / J0)
+    m1, o1 = s.mass(), s.mass_out
+    s.advance(120.0 / J0)
+    assert (s.mass_out - o1) / (20.0 / J0) == pytest.approx(J0, rel=0.01) and abs(s.mass() - m1) < 0.1
+    hx = np.gradient(s.h, s.dx)
+    delta = np.clip(1.2 - 0.25 * hx, 0.5, 1.8)
+    lam_loc = delta - 1.0 - math.pi ** 2 / (4.0 * s.h ** 2)
+    A_minus = np.array([branch_amplitudes(d, h)[1] for d, h in zip(delta, s.h)])
+    assert lam_loc.max() < 0.0 and h_c(1.2) - 0.05 < s.h.min() <= s.h.max() < h_c(1.2)
+    np.testing.assert_allclose(s.A, A_minus, rtol=0.03)
+    np.testing.assert_allclose(0.025 * s.A * s.h ** 3, J0, rtol=0.01)
+    assert s.A.max() < 0.01 * branch_amplitudes(1.2, 3.5)[0]
