@@ -433,3 +433,28 @@ def test_fixed_flux_small_flux_is_steady_creep_on_the_unstable_branch():
     np.testing.assert_allclose(s.A, A_minus, rtol=0.03)
     np.testing.assert_allclose(0.025 * s.A * s.h ** 3, J0, rtol=0.01)
     assert s.A.max() < 0.01 * branch_amplitudes(1.2, 3.5)[0]
+
+
+def _literal_event_period(J0, L=100.0, dx=0.25):
+    """Event period with the converged inlet: onsets of max_x A rising through 10 % of its largest value
+    (second half of the run), mean of the last 4 intervals; asserts a regular sequence of real avalanches."""
+    s = _literal_chute(J0, L, dx)
+    ts = np.arange(1.0, 16 * 30.0 / J0 + 2000.0)
+    Am = np.empty(ts.size)
+    for i, tt in enumerate(ts):
+        s.advance(tt)
+        Am[i] = s.A.max()
+    half = ts.size // 2
+    on = Am[half:] > 0.1 * Am[half:].max()
+    iv = np.diff(ts[half:][np.flatnonzero(on[1:] & ~on[:-1]) + 1])[-4:]
+    assert iv.size == 4 and iv.std() < 0.03 * iv.mean() and Am[half:].max() > 0.8 * branch_amplitudes(1.2, 3.5)[0]
+    return iv.mean()
+
+
+@pytest.mark.xfail(strict=True, reason="with the converged inlet A = J0/(alpha h^3) (dx = 0.25, L = 100, alpha = 0.025) "
+                   "T = 355.5, 3795 at J0 = 0.04, 0.01: exponent -1.71 (-1.59 over 0.005-0.04): the avalanche sets off "
+                   "when the creeping plateau outgrows L* ~ J0^-1/2; see docs/order_parameter.md, second look")
+def test_fixed_flux_period_exponent_with_the_literal_inlet():
+    J = (0.04, 0.01)
+    slope = np.polyfit(np.log(J), np.log([_literal_event_period(j) for j in J]), 1)[0]
+    assert slope == pytest.approx(-1.0, abs=0.1)
