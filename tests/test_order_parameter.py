@@ -18,6 +18,7 @@ from savage_hutter.models.order_parameter import (
     front_speed,
     h_c,
     h_min,
+    INLET_CAP,
     lam,
 )
 
@@ -184,11 +185,12 @@ def test_thin_layers_decay_without_overshoot():
     np.testing.assert_allclose(res.mass, m0, rtol=1e-14)
 
 
-def test_open_chute_mass_budget_and_positivity_with_inlet():
+@pytest.mark.parametrize("inlet_A", ["flux", "zero_gradient", 0.7])  # the default, the old default, a fixed A
+def test_open_chute_mass_budget_and_positivity_with_inlet(inlet_A):
     rng = np.random.default_rng(5)
     h, A = _random_layer(rng, 150, 0.1, 5.0)
     s = OrderParameter1D(h=h, A=A, dx=0.5, delta0=1.08, beta=20.0, alpha=0.5, left={"flux": 2.0},
-                         right="outflow", dt_max=0.2, delta_range=(0.5, 1.8))
+                         right="outflow", dt_max=0.2, delta_range=(0.5, 1.8), inlet_A=inlet_A)
     m0 = s.mass()
     res = s.run(np.linspace(0.0, 60.0, 13)[1:])
     assert res.h.min() >= 0.0 and res.A.min() >= 0.0
@@ -234,6 +236,55 @@ def test_bad_inputs_raise():
         OrderParameter1D(h=-1.0, A=0.0, dx=1.0, cells=4, delta0=1.0)
     with pytest.raises(ValueError):
         OrderParameter2D(h=np.ones((3, 3)), A=0.0, dx=1.0, delta0=1.0, y="outflow")
+    for bad in ("neumann", ("flux", -1.0), ("fixed", 1.0), -0.5, float("nan"), True, ("flux",)):
+        with pytest.raises(ValueError, match="inlet_A must be"):
+            OrderParameter1D(h=1.0, A=0.0, dx=1.0, cells=4, delta0=1.0, left={"flux": 1.0}, inlet_A=bad)
+
+
+def test_fixed_flux_inlet_default_is_the_literal_condition_with_cap_2_over_sqrt3():
+    # The default inlet is A_f = min(J0/(alpha h0^3), cap). The cap 2/sqrt(3) = A+(delta = 2, h -> inf) is the
+    # largest amplitude of a flowing layer for delta <= 2 (so it never clips the condition on one; inside the
+    # delta clip [0.5, 1.8] the largest is 1.152) and lies below 3 pi/8, where A - 8A^2/(3 pi) changes sign.
+    assert INLET_CAP == pytest.approx(2.0 / math.sqrt(3.0)) and INLET_CAP < 3.0 * math.pi / 8.0
+    assert branch_amplitudes(2.0, 1e8)[0] == pytest.approx(INLET_CAP, rel=1e-9)
+    sup = np.nanmax([branch_amplitudes(d, 1e8)[0] for d in np.linspace(0.0, 2.0, 401)])  # NaN: no flowing state
+    assert sup <= INLET_CAP * (1 + 1e-12) and branch_amplitudes(1.8, 1e8)[0] < INLET_CAP
+    for cls, kw in ((OrderParameter1D, dict(h=3.0, cells=8)), (OrderParameter2D, dict(h=np.full((3, 8), 3.0)))):
+        s = cls(A=0.0, dx=0.5, delta0=1.2, alpha=0.025, **kw)
+        assert s.inlet() == ("flux", INLET_CAP)
+        assert cls(A=0.0, dx=0.5, delta0=1.2, inlet_A="zero_gradient", **kw).inlet() == "zero_gradient"
+        assert cls(A=0.0, dx=0.5, delta0=1.2, inlet_A=None, **kw).inlet() == "zero_gradient"
+        assert cls(A=0.0, dx=0.5, delta0=1.2, inlet_A=("flux", 1.5), **kw).inlet() == ("flux", 1.5)
+        assert cls(A=0.0, dx=0.5, delta0=1.2, inlet_A=1, **kw).inlet() == 1.0
+    # the face value: literal below the cap, the cap on a thin (or empty) first cell
+    assert kern.inlet_face_value(kern.INLET_FLUX, INLET_CAP, 0.02, 0.025, 3.0) == pytest.approx(0.02 / (0.025 * 27))
+    assert kern.inlet_face_value(kern.INLET_FLUX, INLET_CAP, 1.0, 0.05, 0.5) == INLET_CAP
+    assert kern.inlet_face_value(kern.INLET_FLUX, INLET_CAP, 1.0, 0.05, 0.0) == INLET_CAP
+    # 1D and 2D defaults agree (rows of a 2D run with uniform y are the 1D run)
+    kw = dict(A=0.0, dx=0.5, delta0=1.2, beta=0.25, alpha=0.025, dt_max=0.2, delta_range=(0.5, 1.8), seed=1e-6)
+    s1 = OrderParameter1D(h=3.0, cells=40, left={"flux": 0.02}, **kw)
+    s2 = OrderParameter2D(h=np.full((2, 40), 3.0), west={"flux": 0.02}, **kw)
+    s1.advance(200.0), s2.advance(200.0)
+    np.testing.assert_allclose(s2.h, np.broadcast_to(s1.h, (2, 40)), rtol=1e-12)
+    assert s1.run([210.0]).meta["inlet_A"] == ("flux", INLET_CAP)
+
+
+def test_fixed_flux_default_inlet_cap_acts_on_a_thin_base_layer():
+    # base layer h0 = 1 (below h_min(1.2) = 2.64): J0/(alpha h0^3) = 10.7, so the cap acts (A_f = 2/sqrt(3)) until
+    # the first cell has thickened; mass is booked exactly, A stays below the cap, the flow becomes steady
+    # (outflow = J0) at the same rate at dx = 0.5 and 0.25. (A dry chute, h0 = 0, is not grid-converged with
+    # either inlet: docs/order_parameter.md, "the inlet default".)
+    out = {}
+    for dx in (0.5, 0.25):
+        s = OrderParameter1D(h=1.0, A=0.0, dx=dx, cells=int(40 / dx), delta0=1.2, beta=0.25, alpha=0.15,
+                             left={"flux": 1.6}, right="outflow", dt_max=0.2, delta_range=(0.5, 1.8), seed=1e-6)
+        m0 = s.mass()
+        res = s.run(np.arange(20.0, 301.0, 20.0))
+        assert res.h.min() >= 0.0 and res.A.min() >= 0.0 and res.A.max() <= INLET_CAP
+        np.testing.assert_allclose(res.mass - res.mass_in + res.mass_out, m0, rtol=1e-12)
+        assert (res.mass_out[-1] - res.mass_out[-2]) / 20.0 == pytest.approx(1.6, rel=1e-4)
+        out[dx] = res.mass_out[-1]
+    assert out[0.25] == pytest.approx(out[0.5], rel=0.01)
 
 
 # --------------------------------------------------------------------------- (4) 2D avalanches (reduced)
@@ -271,9 +322,15 @@ def test_2d_point_perturbation_downhill_only_then_uphill():
 # --------------------------------------------------------------------------- (3) fixed-flux inlet
 # Period: the interval between onsets of outflow events (outflow rate rising through 5 % of J0) at the
 # downhill end; in a periodic state J0 T = the mass one avalanche carries out (docs/order_parameter.md).
-def _fed_chute(J0, t_end, cells=120, dx=0.5, h0=2.5, delta0=1.05, beta=1.0, alpha=0.05):
+# The first-look measurements (recorded at dx = 0.5) used the inlet dA/dx = 0, the default before the literal
+# inlet A = J0/(alpha h^3) became the default; they pin it with inlet_A="zero_gradient" (OLD_INLET).
+OLD_INLET = "zero_gradient"
+
+
+def _fed_chute(J0, t_end, cells=120, dx=0.5, h0=2.5, delta0=1.05, beta=1.0, alpha=0.05, inlet_A=OLD_INLET):
     s = OrderParameter1D(h=h0, A=0.0, dx=dx, cells=cells, delta0=delta0, beta=beta, alpha=alpha,
-                         left={"flux": J0}, right="outflow", dt_max=0.2, delta_range=(0.5, 1.8), seed=1e-6)
+                         left={"flux": J0}, right="outflow", dt_max=0.2, delta_range=(0.5, 1.8), seed=1e-6,
+                         inlet_A=inlet_A)
     m0 = s.mass()
     res = s.run(np.arange(1.0, t_end + 1.0))
     # round-off accumulates over the ~1e6 steps of the long low-flux runs: 1e-12 of the mass handled per 1e5 steps
@@ -307,7 +364,7 @@ def _release_period(J0, x_probe=20.0, dx=0.5):
     t_end = 14.0 / J0 * 14 + 1000.0 / J0 + 2000.0
     s = OrderParameter1D(h=LECTURE["h0"], A=0.0, dx=dx, cells=LECTURE["cells"], delta0=LECTURE["delta0"],
                          beta=LECTURE["beta"], alpha=LECTURE["alpha"], left={"flux": J0}, right="outflow",
-                         dt_max=0.2, delta_range=(0.5, 1.8), seed=1e-6)
+                         dt_max=0.2, delta_range=(0.5, 1.8), seed=1e-6, inlet_A=OLD_INLET)
     res = s.run(np.arange(1.0, t_end + 1.0))
     k = int(x_probe / dx)
     J = LECTURE["alpha"] * res.A[:, k] * res.h[:, k] ** 3
@@ -333,7 +390,7 @@ def test_fixed_flux_release_period_exponent_at_small_flux():
 # instead creeps (0 < A << A+, carrying mass) before, or instead of, an avalanche.
 def _event_stats(J0, alpha, t_end):
     s = OrderParameter1D(h=3.0, A=0.0, dx=0.5, cells=200, delta0=1.2, beta=0.25, alpha=alpha, left={"flux": J0},
-                         right="outflow", dt_max=0.2, delta_range=(0.5, 1.8), seed=1e-6)
+                         right="outflow", dt_max=0.2, delta_range=(0.5, 1.8), seed=1e-6, inlet_A=OLD_INLET)
     ts = np.arange(1.0, t_end + 1.0)
     Am = np.empty(ts.size)
     for i, tt in enumerate(ts):
@@ -371,9 +428,32 @@ def test_fixed_flux_avalanches_grow_out_of_a_creeping_wedge_at_small_mobility():
     assert A_loading > 1e-3
 
 
-def test_fixed_flux_steady_above_the_transition_lecture_parameters():
-    out, starts = _fed_chute(1.6, 1500.0, **LECTURE)
+@pytest.mark.parametrize("inlet_A", ["flux", OLD_INLET])
+def test_fixed_flux_steady_above_the_transition_lecture_parameters(inlet_A):
+    # the default (literal) inlet and the old one: steady, outflow = J0, with no avalanche even while the chute
+    # fills, above the fold flux alpha A+(h_min) h_min^3 = 1.25
+    out, starts = _fed_chute(1.6, 1500.0, inlet_A=inlet_A, **LECTURE)
     assert starts.size <= 1 and np.abs(out[-300:] - 1.6).max() < 1e-6  # steady: outflow = J0
+
+
+@pytest.mark.parametrize("dx", [0.5, 0.125])
+def test_fixed_flux_transition_with_the_default_inlet_is_grid_converged(dx):
+    # lecture set (alpha = 0.15), L = 100, default (literal) inlet: after the filling transient the flow is steady
+    # (outflow = J0, a uniform layer on the middle branch A-(h) below the fold flux 1.25) at J0 = 0.65 and
+    # periodic at 0.6, at dx = 0.5 and 0.125 alike (docs/order_parameter.md, "the inlet default")
+    late = {}
+    for J0 in (0.6, 0.65):
+        s = OrderParameter1D(h=3.0, A=0.0, dx=dx, cells=int(100.0 / dx), delta0=1.2, beta=0.25, alpha=0.15,
+                             left={"flux": J0}, right="outflow", dt_max=0.2, delta_range=(0.5, 1.8), seed=1e-6)
+        s.advance(19000.0)
+        o = s.mass_out
+        s.advance(20000.0)
+        late[J0] = ((s.mass_out - o) / 1000.0 / J0, s)
+    assert abs(late[0.6][0] - 1.0) > 1e-5 or np.ptp(late[0.6][1].h) > 0.1  # still avalanching
+    r, s = late[0.65]
+    assert r == pytest.approx(1.0, abs=1e-7) and np.ptp(s.h) < 1e-6
+    A_plus, A_minus = branch_amplitudes(1.2, s.h[0])
+    assert s.A[0] == pytest.approx(A_minus, rel=1e-6) and 0.15 * s.A[0] * s.h[0] ** 3 == pytest.approx(0.65, rel=1e-6)
 
 
 def test_fixed_flux_with_a_layer_below_h_min_periods_go_as_J0_to_the_minus_1_7():
@@ -390,7 +470,9 @@ def test_fixed_flux_with_a_layer_below_h_min_periods_go_as_J0_to_the_minus_1_7()
 
 
 # Second look (docs/order_parameter.md, "Fixed flux: second look"): the inlet condition, and the steady creep state.
-def _literal_chute(J0, L, dx, inlet_A=("flux", 1.5)):
+# These runs were recorded with inlet_A = ("flux", 1.5); the cap never acts in them (A_f = J0/(alpha h0^3) < 0.07),
+# so the default ("flux", 2/sqrt(3)) gives the same numbers bit for bit.
+def _literal_chute(J0, L, dx, inlet_A="flux"):
     return OrderParameter1D(h=3.0, A=0.0, dx=dx, cells=int(round(L / dx)), delta0=1.2, beta=0.25, alpha=0.025,
                             left={"flux": J0}, right="outflow", dt_max=0.2, delta_range=(0.5, 1.8), seed=1e-6,
                             inlet_A=inlet_A)
@@ -402,7 +484,7 @@ def test_fixed_flux_inlet_literal_condition_has_a_grid_limit_the_default_does_no
     # The lecture's literal inlet J = alpha A h^3 = J0 (A on the face = J0/(alpha h0^3)) converges.
     towers = []
     for dx in (0.5, 0.125):
-        s = _literal_chute(0.02, 40.0, dx, inlet_A=None)
+        s = _literal_chute(0.02, 40.0, dx, inlet_A=OLD_INLET)
         s.advance(600.0)
         towers.append(s.h[0])
     assert towers[1] > 10.0 * towers[0] > 30.0

@@ -45,10 +45,18 @@ appears, on which ∂A+/∂δ < 0 and A − 8A²/(3π) < 0: there the slope coup
 initial-value problem is ill posed (grid-dependent spikes, not a scheme instability). Large β|h_x| reaches
 it. Clipping δ to [dlo, dhi] (the driver's ``delta_range``, default: no clip) keeps the problem well posed.
 
-Boundary codes (x faces): 0 = no-flux (J = 0, ∂A/∂n = 0), 1 = periodic, 2 = fixed flux (left only): the
-lecture's J = J0 at the inlet, i.e. J0 enters the first cell, with ∂A/∂n = 0, 3 = outflow (the donor flux
-leaves; ∂A/∂n = 0). In y (2D): 0 = no-flux, 1 = periodic. (Imposing A = J0/(α h³) on the inlet face instead
-was tried: it makes the solid creep, carrying J0 with A ~ 1e-3, and suppresses the avalanches.)
+Boundary codes (x faces): 0 = no-flux (J = 0, ∂A/∂n = 0), 1 = periodic, 2 = fixed flux (left only): J0
+enters the first cell, 3 = outflow (the donor flux leaves; ∂A/∂n = 0). In y (2D): 0 = no-flux, 1 = periodic.
+
+The order parameter on a fixed-flux inlet face (`inlet_mode`, `inlet_face_value`): INLET_FLUX is the lecture's
+literal condition J = α A h³ = J0 on the face, A_f = min(J0/(α h0³), cap) with h0 the first cell's thickness,
+imposed through a ghost value; INLET_NEUMANN is ∂A/∂n = 0; INLET_FIXED a given A_f. The drivers default to
+INLET_FLUX with cap = 2/√3 (docs/order_parameter.md, "Fixed flux: the inlet default"). With ∂A/∂n = 0 the
+fixed-flux problem has no grid limit when the inlet layer is solid: the unstable region the feed makes is one
+cell wide, narrower than the critical nucleus once Δx ≤ 0.125, so J0 piles up in the first cell (a one-cell
+tower); the literal condition converges ("Fixed flux: second look"). A = J0/(αh³) on the face makes a loaded
+layer below h_c creep on the unstable branch A− ≈ J0/(αh³) rather than rest: that is the model's response to
+the lecture's condition, not a defect of the scheme.
 
 Seed: A = 0 is invariant, so a linearly unstable solid (Λ > 0) would never fluidise in exact arithmetic.
 The parameter `seed` ε ≥ 0 (default 0) raises A to at least ε before each step in cells where Λ > 0 —

@@ -18,9 +18,22 @@ dt ≤ cfl Δx / max s with s = ½[u + √(u² + 4βαh³|A − 8A²/(3π)|)], u
 Mass changes only through the boundaries (to round-off), h ≥ 0 and A ≥ 0 always.
 
 Boundaries in x (``left``/``right`` in 1D, ``west``/``east`` in 2D): "no_flux" (J = 0, ∂A/∂x = 0),
-"periodic" (both ends), ``{"flux": J0}`` on the uphill end (the lecture's fixed-flux hopper inlet,
-J = J0, ∂A/∂x = 0), and "outflow" on the downhill end (grains leave with the donor flux, ∂A/∂x = 0).
+"periodic" (both ends), ``{"flux": J0}`` on the uphill end (the lecture's fixed-flux hopper inlet: J0
+enters the first cell), and "outflow" on the downhill end (grains leave with the donor flux, ∂A/∂x = 0).
 Across the slope (2D, ``y``): "no_flux" or "periodic".
+
+``inlet_A`` is the condition on A at a fixed-flux inlet (ignored at any other uphill end):
+
+- ``"flux"`` (the default): the lecture's literal J = α A h³ = J0 on the inlet face, A_f = min(J0/(α h0³),
+  cap) with h0 the first cell's thickness and cap = `INLET_CAP` = 2/√3 ≈ 1.155: the largest amplitude of any
+  flowing state A+(δ ≤ 2, h → ∞), so the condition is never clipped on a flowing layer, and below 3π/8 ≈ 1.178,
+  above which A − 8A²/(3π) < 0 and the (h, A) system can lose hyperbolicity; the cap only acts while the first
+  cell is too thin to carry J0 on any flowing state (e.g. a chute fed empty). Grid-convergent.
+- ``("flux", cap)``: the same with another cap;
+- ``"zero_gradient"`` (or ``None``): ∂A/∂x = 0, the default before this release. It has no grid limit when
+  the inlet layer is solid (the feed piles up in the first cell once Δx ≤ 0.125; docs/order_parameter.md,
+  "Fixed flux: second look"); kept so that earlier Δx = 0.5 runs stay reproducible;
+- a number A_f ≥ 0: A on the inlet face.
 
 ``delta_range = (lo, hi)`` clips δ = δ0 − β h_x (default: no clip). The single-mode cubic is valid near
 δ ≈ 1; for β|h_x| ≳ 1 it reaches a spurious branch on which the problem is ill posed (see the kernel
@@ -42,8 +55,12 @@ from ..core import order_parameter as _k
 
 __all__ = [
     "lam", "a_coef", "branch_amplitudes", "front_speed", "h_min", "h_c",
-    "OrderParameter1D", "OrderParameter2D", "Result",
+    "OrderParameter1D", "OrderParameter2D", "Result", "INLET_CAP",
 ]
+
+# The default cap of the literal inlet A_f = min(J0/(α h0³), cap): A+(δ = 2, h → ∞) = 2/√3, the supremum of
+# the flowing branch for δ ≤ 2 (a(δ) ≥ 0), and below 3π/8 (hyperbolicity of the (h, A) coupling; module doc).
+INLET_CAP = 2.0 / math.sqrt(3.0)
 
 
 # ----------------------------------------------------------------------------------------- theory
@@ -158,18 +175,37 @@ class _Base:
             raise FloatingPointError(f"order-parameter run went non-finite at t = {t}")
         return self
 
+    _INLET_ALLOWED = ('inlet_A must be "flux" (default: A = J0/(alpha h^3) on the inlet face, capped at '
+                      '2/sqrt(3)), ("flux", cap >= 0), "zero_gradient" (or None: dA/dx = 0) or a number >= 0')
+
     def _inlet(self, inlet_A):
-        """inlet_A: None (∂A/∂n = 0 on a fixed-flux inlet), a number (A on the inlet face), or ("flux", cap):
-        A_f = min(J0/(α h³), cap) with h the first cell's thickness."""
-        if inlet_A is None:
+        """(kernel mode, value) of ``inlet_A`` (module docstring): "flux" or ("flux", cap): A_f = min(J0/(α h0³),
+        cap) with h0 the first cell's thickness; "zero_gradient" or None: ∂A/∂n = 0; a number: A_f."""
+        if inlet_A is None or (isinstance(inlet_A, str) and inlet_A == "zero_gradient"):
             return _k.INLET_NEUMANN, 0.0
-        if isinstance(inlet_A, tuple) and len(inlet_A) == 2 and inlet_A[0] == "flux":
-            mode, value = _k.INLET_FLUX, float(inlet_A[1])
+        if isinstance(inlet_A, str):
+            if inlet_A != "flux":
+                raise ValueError(f"{self._INLET_ALLOWED}, got {inlet_A!r}")
+            return _k.INLET_FLUX, INLET_CAP
+        if isinstance(inlet_A, (tuple, list)):
+            if not (len(inlet_A) == 2 and isinstance(inlet_A[0], str) and inlet_A[0] == "flux"):
+                raise ValueError(f"{self._INLET_ALLOWED}, got {inlet_A!r}")
+            mode, value = _k.INLET_FLUX, inlet_A[1]
         else:
-            mode, value = _k.INLET_FIXED, float(inlet_A)
-        if not (math.isfinite(value) and value >= 0.0):
-            raise ValueError("inlet_A must be None, a number >= 0 or ('flux', cap >= 0)")
-        return mode, value
+            mode, value = _k.INLET_FIXED, inlet_A
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
+                or not (math.isfinite(value) and value >= 0.0):
+            raise ValueError(f"{self._INLET_ALLOWED}, got {inlet_A!r}")
+        return mode, float(value)
+
+    def inlet(self):
+        """The A condition at a fixed-flux inlet as a value ``inlet_A`` accepts: "zero_gradient", ("flux", cap)
+        or the fixed face value."""
+        if self.inlet_mode == _k.INLET_NEUMANN:
+            return "zero_gradient"
+        if self.inlet_mode == _k.INLET_FLUX:
+            return ("flux", self.inlet_value)
+        return self.inlet_value
 
     def _check_params(self, delta0, beta, alpha, dt_max, cfl):
         for name, v in (("delta0", delta0), ("beta", beta), ("alpha", alpha), ("dt_max", dt_max), ("cfl", cfl)):
@@ -223,7 +259,7 @@ class _Base:
             fr_out.append(self.mass_out)
         return Result(np.array(fr_t), np.array(fr_h), np.array(fr_A), np.array(fr_m), np.array(fr_in),
                       np.array(fr_out), self.steps, self.x, getattr(self, "y", None),
-                      dict(delta0=self.delta0, beta=self.beta, alpha=self.alpha))
+                      dict(delta0=self.delta0, beta=self.beta, alpha=self.alpha, inlet_A=self.inlet()))
 
 
 class OrderParameter1D(_Base):
@@ -234,7 +270,7 @@ class OrderParameter1D(_Base):
     """
 
     def __init__(self, h, A, dx, *, delta0, beta=0.0, alpha=0.0, left="no_flux", right="outflow",
-                 dt_max=0.05, cfl=0.5, cells=None, delta_range=None, seed=0.0, inlet_A=None):
+                 dt_max=0.05, cfl=0.5, cells=None, delta_range=None, seed=0.0, inlet_A="flux"):
         self._check_params(delta0, beta, alpha, dt_max, cfl)
         if not dx > 0:
             raise ValueError("dx must be > 0")
@@ -265,7 +301,7 @@ class OrderParameter2D(_Base):
     """
 
     def __init__(self, h, A, dx, dy=None, *, delta0, beta=0.0, alpha=0.0, west="no_flux", east="outflow",
-                 y="periodic", dt_max=0.05, cfl=0.5, shape=None, delta_range=None, seed=0.0, inlet_A=None):
+                 y="periodic", dt_max=0.05, cfl=0.5, shape=None, delta_range=None, seed=0.0, inlet_A="flux"):
         self._check_params(delta0, beta, alpha, dt_max, cfl)
         dy = dx if dy is None else dy
         if not (dx > 0 and dy > 0):

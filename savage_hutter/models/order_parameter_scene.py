@@ -18,7 +18,10 @@ Config sections taken by the scene (`CONFIG_KEYS`, or `config_keys(dimension)` f
 schema; ``[scene]``, ``[time]`` and ``[output]`` are the runner's):
 
 - ``[order_parameter]`` ``delta0`` (required), ``beta`` (0), ``alpha`` (0; 0 freezes h),
-  ``delta_range`` ([] = no clip, or [lo, hi]), ``seed`` (0).
+  ``delta_range`` ([] = no clip, or [lo, hi]), ``seed`` (0), ``inlet_A`` (the condition on A at a fixed-flux
+  inlet: ``"flux"``, the default, A = J0/(α h³) on the inlet face capped at 2/√3, the lecture's J = α A h³ = J0
+  and grid-convergent; ``"zero_gradient"``, ∂A/∂x = 0, the default before this release, which has no grid limit
+  when the inlet layer is solid; or a number ≥ 0, A on the face. Only used with a ``{ flux = J0 }`` uphill end).
 - ``[numerics]`` ``cfl`` (0.5, in (0, 0.9]), ``dt_max`` (0.05), ``max_steps``.
 - ``[domain]`` ``x_min`` (0), ``x_max``, ``cells``; in 2D also ``y_min`` (0), ``y_max``, ``cells_y``.
 - ``[initial]`` ``thickness`` (uniform h0), ``A`` (uniform A0, default 0), ``perturbation``
@@ -26,7 +29,7 @@ schema; ``[scene]``, ``[time]`` and ``[output]`` are the runner's):
   ``{shape = "box", x_start, x_end, A}`` a band across the slope), or ``file`` (NetCDF with ``h`` and ``A``
   on the cell centres, 1D ``(x,)`` or 2D ``(y, x)``; then ``thickness`` must not be given).
 - ``[boundary]`` 1D ``left``/``right``, 2D ``west``/``east``/``south``/``north``: uphill end (left/west)
-  ``"no_flux"``, ``"periodic"`` or ``{ flux = J0 }`` (the lecture's hopper inlet J = J0, ∂A/∂x = 0);
+  ``"no_flux"``, ``"periodic"`` or ``{ flux = J0 }`` (the lecture's hopper inlet J = J0; A there: ``inlet_A``);
   downhill end (right/east) ``"no_flux"``, ``"outflow"`` or ``"periodic"``; across (south/north, equal)
   ``"no_flux"`` or ``"periodic"``.
 
@@ -42,10 +45,11 @@ from pathlib import Path
 import numpy as np
 
 from ..core.chute1d import STATUS_NONFINITE, STATUS_OK, STATUS_STEP_LIMIT
-from ..schema import ConfigError, Key, non_negative, positive, prune_filled, scene_dimension, validate_table
+from ..schema import (ConfigError, Key, non_negative, positive, prune_filled, same_value, scene_dimension,
+                      validate_table)
 from .order_parameter import OrderParameter1D, OrderParameter2D
 
-__all__ = ["CONFIG_KEYS", "config_keys", "OrderParameterScene"]
+__all__ = ["CONFIG_KEYS", "config_keys", "validate_section", "OrderParameterScene"]
 
 
 def _cfl(v):
@@ -69,6 +73,16 @@ def _inlet(v):
     return None
 
 
+INLET_A_NAMES = ("flux", "zero_gradient")
+
+
+def _inlet_A(v):
+    if isinstance(v, str):
+        return None if v in INLET_A_NAMES else \
+            'allowed: "flux" (A = J0/(alpha h^3) on the inlet face), "zero_gradient" (dA/dx = 0) or a number >= 0'
+    return None if v >= 0 else 'must be "flux", "zero_gradient" or a number >= 0 (A on the inlet face)'
+
+
 def _outlet(v):
     return None if v in ("no_flux", "periodic", "outflow") else 'allowed: "no_flux", "outflow", "periodic"'
 
@@ -83,6 +97,8 @@ ORDER_PARAMETER = {
     "alpha": Key(float, 0.0, "α, mobility in J = α A h³ (0 freezes h)", check=non_negative),
     "delta_range": Key(list, [], "[] or [lo, hi]: clip δ (keeps large β|h_x| well posed)", check=_range),
     "seed": Key(float, 0.0, "floor ε for A where the solid is linearly unstable (Λ > 0)", check=non_negative),
+    "inlet_A": Key((str, float), "flux", 'A at a fixed-flux inlet: "flux" (J0/(α h³) on the face, capped at 2/√3), '
+                   '"zero_gradient" (∂A/∂x = 0) or a number >= 0', check=_inlet_A),
 }
 NUMERICS = {
     "cfl": Key(float, 0.5, "Courant number of the explicit mass/slope coupling", check=_cfl),
@@ -149,7 +165,33 @@ CONFIG_KEYS: dict[str, dict[str, Key]] = {
 
 def _section(cfg, name: str, dimension: int) -> dict:
     schema = config_keys(dimension)[name]
-    return validate_table(name, prune_filled(dict(cfg.get(name, {}) or {}), schema, CONFIG_KEYS[name]), schema)
+    out = validate_table(name, prune_filled(dict(cfg.get(name, {}) or {}), schema, CONFIG_KEYS[name]), schema)
+    if name == "order_parameter":
+        _check_inlet_A(cfg, out, dimension)
+    return out
+
+
+def _check_inlet_A(cfg, op: dict, dimension: int) -> None:
+    """A non-default ``inlet_A`` needs a fixed-flux uphill end (keys a module does not use are errors)."""
+    if same_value(op["inlet_A"], ORDER_PARAMETER["inlet_A"].default):
+        return
+    side = "west" if dimension == 2 else "left"
+    if not isinstance(cfg.get("boundary", {}) or {}, dict):
+        return  # reported as boundary's own error
+    uphill = _section(cfg, "boundary", dimension)[side]  # a bad boundary value is reported first
+    if not isinstance(uphill, dict):
+        raise ConfigError("order_parameter.inlet_A", f"got {op['inlet_A']!r}; only used with a fixed-flux inlet, "
+                          f"boundary.{side} = {{ flux = J0 }} (boundary.{side} is {uphill!r})")
+
+
+def validate_section(cfg, name: str, dimension: int) -> dict:
+    """One section with the cross-key rules of from_config that need no other file (a non-default inlet_A needs a
+    fixed-flux uphill end): for `savage-hutter check` and `load_config` to catch what `run` would."""
+    schema = config_keys(dimension)[name]
+    out = validate_table(name, cfg.get(name, {}), schema)
+    if name == "order_parameter":
+        _check_inlet_A(cfg, out, dimension)
+    return out
 
 
 class OrderParameterScene:
@@ -198,7 +240,7 @@ class OrderParameterScene:
 
         delta_range = tuple(float(v) for v in op["delta_range"]) or None
         common = dict(delta0=op["delta0"], beta=op["beta"], alpha=op["alpha"], dt_max=num["dt_max"],
-                      cfl=num["cfl"], delta_range=delta_range, seed=op["seed"])
+                      cfl=num["cfl"], delta_range=delta_range, seed=op["seed"], inlet_A=op["inlet_A"])
         try:
             if dimension == 1:
                 left, right = bnd["left"], bnd["right"]
