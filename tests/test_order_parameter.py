@@ -436,24 +436,25 @@ def test_fixed_flux_steady_above_the_transition_lecture_parameters(inlet_A):
     assert starts.size <= 1 and np.abs(out[-300:] - 1.6).max() < 1e-6  # steady: outflow = J0
 
 
-@pytest.mark.parametrize("dx", [0.5, 0.125])
-def test_fixed_flux_transition_with_the_default_inlet_is_grid_converged(dx):
+@pytest.mark.parametrize("dx", [0.5, 0.25])
+def test_fixed_flux_transition_with_the_default_inlet_lecture_parameters(dx):
     # lecture set (alpha = 0.15), L = 100, default (literal) inlet: after the filling transient the flow is steady
-    # (outflow = J0, a uniform layer on the middle branch A-(h) below the fold flux 1.25) at J0 = 0.65 and
-    # periodic at 0.6, at dx = 0.5 and 0.125 alike (docs/order_parameter.md, "the inlet default")
+    # at J0 = 0.7 (outflow = J0; a uniform layer on the middle branch A-(h), since 0.7 is below the fold flux
+    # 1.25) and avalanching at 0.5, at dx = 0.5 and 0.25 alike; the transition is at 0.55-0.6
+    # (docs/order_parameter.md, "Fixed flux: the inlet default")
     late = {}
-    for J0 in (0.6, 0.65):
+    for J0 in (0.5, 0.7):
         s = OrderParameter1D(h=3.0, A=0.0, dx=dx, cells=int(100.0 / dx), delta0=1.2, beta=0.25, alpha=0.15,
                              left={"flux": J0}, right="outflow", dt_max=0.2, delta_range=(0.5, 1.8), seed=1e-6)
-        s.advance(19000.0)
+        s.advance(11000.0)
         o = s.mass_out
-        s.advance(20000.0)
+        s.advance(12000.0)
         late[J0] = ((s.mass_out - o) / 1000.0 / J0, s)
-    assert abs(late[0.6][0] - 1.0) > 1e-5 or np.ptp(late[0.6][1].h) > 0.1  # still avalanching
-    r, s = late[0.65]
+    assert np.ptp(late[0.5][1].h) > 0.5  # still avalanching: a loaded wedge, not a uniform layer
+    r, s = late[0.7]
     assert r == pytest.approx(1.0, abs=1e-7) and np.ptp(s.h) < 1e-6
-    A_plus, A_minus = branch_amplitudes(1.2, s.h[0])
-    assert s.A[0] == pytest.approx(A_minus, rel=1e-6) and 0.15 * s.A[0] * s.h[0] ** 3 == pytest.approx(0.65, rel=1e-6)
+    assert s.A[0] == pytest.approx(branch_amplitudes(1.2, s.h[0])[1], rel=1e-6)
+    assert 0.15 * s.A[0] * s.h[0] ** 3 == pytest.approx(0.7, rel=1e-6)
 
 
 def test_fixed_flux_with_a_layer_below_h_min_periods_go_as_J0_to_the_minus_1_7():

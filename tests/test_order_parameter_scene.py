@@ -120,3 +120,67 @@ def test_scene_initial_file(tmp_path):
     with pytest.raises(ConfigError):
         OrderParameterScene.from_config(_cfg_1d(initial={"file": str(tmp_path / "init.nc")},
                                                 domain={"x_max": 10.0, "cells": 11}))
+
+
+def _fed_cfg(**op):
+    return _cfg_1d(order_parameter={"delta0": 1.2, "beta": 0.25, "alpha": 0.025, "delta_range": [0.5, 1.8],
+                                    "seed": 1e-6, **op},
+                   numerics={"dt_max": 0.2}, domain={"x_max": 40.0, "cells": 80}, initial={"thickness": 3.0},
+                   boundary={"left": {"flux": 0.02}, "right": "outflow"})
+
+
+def test_scene_fixed_flux_inlet_A_default_is_the_literal_inlet_and_the_old_one_is_selectable():
+    # [order_parameter] inlet_A: "flux" (default, A = J0/(alpha h0^3) on the inlet face, capped at 2/sqrt(3)),
+    # "zero_gradient" (dA/dx = 0, the default before), or a number (A on the face); the scene runs what the
+    # driver runs with the same inlet_A
+    from savage_hutter.models.order_parameter import INLET_CAP, OrderParameter1D
+
+    assert CONFIG_KEYS["order_parameter"]["inlet_A"].default == "flux"
+    for inlet, expect in ((None, ("flux", INLET_CAP)), ("flux", ("flux", INLET_CAP)),
+                          ("zero_gradient", "zero_gradient"), (0.5, 0.5), (1, 1.0)):
+        cfg = _fed_cfg() if inlet is None else _fed_cfg(inlet_A=inlet)
+        s = OrderParameterScene.from_config(cfg)
+        assert s.model.inlet() == expect
+        assert s.advance(100.0) == STATUS_OK
+        ref = OrderParameter1D(h=3.0, A=0.0, dx=0.5, cells=80, delta0=1.2, beta=0.25, alpha=0.025, left={"flux": 0.02},
+                               right="outflow", dt_max=0.2, delta_range=(0.5, 1.8), seed=1e-6,
+                               **({} if inlet is None else {"inlet_A": inlet}))
+        ref.advance(100.0)
+        np.testing.assert_array_equal(s.frame()["h"], ref.h)
+
+
+def test_scene_bad_inlet_A_is_a_config_error_naming_the_key():
+    for bad, words in (("neumann", '"flux"'), (-1.0, ">= 0"), (True, "a string or a number")):
+        with pytest.raises(ConfigError) as e:
+            OrderParameterScene.from_config(_fed_cfg(inlet_A=bad))
+        assert e.value.key == "order_parameter.inlet_A" and repr(bad) in str(e.value) and words in str(e.value)
+    # keys a module does not use are errors: a non-default inlet_A needs a fixed-flux uphill end
+    cfg = _cfg_1d(order_parameter={"delta0": 1.05, "inlet_A": "zero_gradient"})
+    with pytest.raises(ConfigError) as e:
+        OrderParameterScene.from_config(cfg)
+    assert e.value.key == "order_parameter.inlet_A" and "flux = J0" in e.value.message
+    OrderParameterScene.from_config(_cfg_1d(order_parameter={"delta0": 1.05, "inlet_A": "flux"}))  # the default
+
+
+def test_scene_bad_inlet_A_via_the_cli_is_one_line(tmp_path):
+    # load_config (so `savage-hutter check` and `run`) reports it as the project's one-line error, exit 2
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(root), os.environ.get("PYTHONPATH", "")]))
+    toml = root / "experiments" / "order_parameter" / "front_1d.toml"
+    cfg = tmp_path / "fed.toml"
+    cfg.write_text(toml.read_text().replace('left = "no_flux"', "left = { flux = 0.5 }")
+                   .replace("[order_parameter]\n", '[order_parameter]\ninlet_A = "ghost"\n'))
+    r = subprocess.run([sys.executable, "-m", "savage_hutter", "check", str(cfg)], capture_output=True, text=True,
+                       env=env)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1
+    assert r.stderr.startswith("error: order_parameter.inlet_A: got 'ghost'; allowed: \"flux\"")
+    assert '"zero_gradient"' in r.stderr and "a number >= 0" in r.stderr
+    cfg.write_text(toml.read_text().replace("[order_parameter]\n", '[order_parameter]\ninlet_A = "zero_gradient"\n'))
+    r = subprocess.run([sys.executable, "-m", "savage_hutter", "check", str(cfg)], capture_output=True, text=True,
+                       env=env)
+    assert r.returncode == 2 and r.stderr.startswith("error: order_parameter.inlet_A: got 'zero_gradient'; only used")

@@ -9,7 +9,9 @@ max_x A stays above that level; a stick-slip avalanche needs duration << T), the
 the avalanche runs where the avalanche nucleates (x of max A at the onset) and the chute mass just before.
 About 5 minutes. Numbers quoted in docs/order_parameter.md ("Fixed flux: the diagnosis").
 
-Two sets, (h0, δ0, β) = (3, 1.2, 0.25), L = 100, Δx = 0.5, dt_max = 0.2, δ clipped to [0.5, 1.8]:
+Two sets, (h0, δ0, β) = (3, 1.2, 0.25), L = 100, Δx = 0.5, dt_max = 0.2, δ clipped to [0.5, 1.8], inlet
+∂A/∂x = 0 (inlet_A = "zero_gradient", the default when these numbers were recorded; the literal inlet, now the
+default, is studied in fixed_flux_inlet_creep.py):
 - α = 0.15 (the lecture's avalanche slide): A+ = 0.78 at h = 3, δ = 1.2;
 - α = 0.025 (the lecture's numerics slide value of the mobility).
 """
@@ -24,7 +26,8 @@ from savage_hutter.models.order_parameter import OrderParameter1D, branch_amplit
 
 def events(J0, alpha, seed=1e-6, t_end=None, h0=3.0, delta0=1.2, beta=0.25, L=100.0, dx=0.5):
     s = OrderParameter1D(h=h0, A=0.0, dx=dx, cells=int(round(L / dx)), delta0=delta0, beta=beta, alpha=alpha,
-                         left={"flux": J0}, right="outflow", dt_max=0.2, delta_range=(0.5, 1.8), seed=seed)
+                         left={"flux": J0}, right="outflow", dt_max=0.2, delta_range=(0.5, 1.8), seed=seed,
+                         inlet_A="zero_gradient")
     t_end = t_end or (12 * 14.0 / J0 + 1000.0 / J0 + 2000.0)
     ts = np.arange(1.0, t_end + 1.0)
     Am, xA, M, out = (np.empty(ts.size) for _ in range(4))

@@ -6,9 +6,11 @@ Prints the numbers of docs/order_parameter.md, "Fixed flux: second look". About 
 (h0, δ0, β, α) = (3, 1.2, 0.25, 0.025) (the lecture's avalanche slide with the numerics slide's mobility),
 δ clipped to [0.5, 1.8], seed 1e-6, dt_max = 0.2, outflow downhill.
 
-1. Inlet and resolution: h(x) and A(x) at t = 600 after switching on J0 = 0.02 (L = 40), for the default
-   inlet (J0 into the first cell, ∂A/∂x = 0) and for the lecture's literal condition J = αAh³ = J0 on the
-   inlet face (driver option inlet_A = ("flux", 1.5): A_face = J0/(α h0³)), dx = 0.5 … 0.0625.
+1. Inlet and resolution: h(x) and A(x) at t = 600 after switching on J0 = 0.02 (L = 40), for the old default
+   inlet (J0 into the first cell, ∂A/∂x = 0; inlet_A = "zero_gradient") and for the lecture's literal condition
+   J = αAh³ = J0 on the inlet face (A_face = min(J0/(α h0³), cap); inlet_A = "flux", now the default, cap 2/√3),
+   dx = 0.5 … 0.0625. (Recorded with inlet_A = ("flux", 1.5); the cap never acts in these runs, A_face < 0.07,
+   so the numbers are the same bit for bit.)
 2. The steady creep state: a short chute (L = 20, 30, dx = 0.25, literal inlet) fed at small J0 ends (t = 120/J0) in a
    steady uniform layer with outflow = J0, Λ < 0 (a linearly stable solid) and A on the unstable middle
    branch A−(h, δ0); the printed L* = π/(2√(a A−)) is the length beyond which that state is unstable.
@@ -26,7 +28,8 @@ import numpy as np
 from savage_hutter.models.order_parameter import OrderParameter1D, a_coef, branch_amplitudes, h_c
 
 P = dict(h0=3.0, delta0=1.2, beta=0.25, alpha=0.025)
-LITERAL = ("flux", 1.5)
+LITERAL = "flux"  # the default: A_face = min(J0/(alpha h0^3), 2/sqrt(3))
+OLD = "zero_gradient"  # dA/dx = 0, the default before
 
 
 def chute(J0, L, dx, inlet_A=LITERAL, **kw):
@@ -82,7 +85,7 @@ def main():
     warnings.simplefilter("ignore", RuntimeWarning)
     print("h_c(1.2) =", round(h_c(1.2), 4), " A+ at (1.2, 3.5):", round(branch_amplitudes(1.2, 3.5)[0], 3))
     print("1. inlet condition and resolution, J0 = 0.02, t = 600, L = 40")
-    for inlet, name in ((None, "dA/dx = 0 (default)"), (LITERAL, "A_face = J0/(alpha h^3)")):
+    for inlet, name in ((OLD, "dA/dx = 0 (old default)"), (LITERAL, "A_face = J0/(alpha h^3)")):
         for dx in (0.5, 0.25, 0.125, 0.0625):
             s = chute(0.02, 40.0, dx, inlet_A=inlet)
             s.advance(600.0)

@@ -3,8 +3,10 @@
     python experiments/order_parameter/fixed_flux_study.py
 
 Writes fixed_flux_study.png beside this script and prints the measured periods (docs/order_parameter.md).
-Two parameter sets (lecture units), J0 into the first cell, ∂A/∂x = 0 at the inlet, outflow downhill,
-δ clipped to [0.5, 1.8], seed 1e-6, dx = 0.5, dt_max = 0.2:
+Two parameter sets (lecture units), J0 into the first cell, ∂A/∂x = 0 at the inlet (inlet_A = "zero_gradient",
+the default when these numbers were recorded; the default is now the literal, grid-convergent inlet, see
+docs/order_parameter.md, "Fixed flux: the inlet default"), outflow downhill, δ clipped to [0.5, 1.8], seed 1e-6,
+dx = 0.5, dt_max = 0.2:
 
 - "lecture": (h0, δ0, β, α) = (3, 1.2, 0.25, 0.15), the lecture's avalanche slide; h0 lies in the bistable
   band, L = 100. Period = release period: onsets of the flux α A h³ at x = 20 rising through 10 % of its
@@ -48,7 +50,7 @@ def run(p, J0, dx=0.5):
     t_end = 14.0 / J0 * 14 + 1000.0 / J0 + 2000.0
     s = OrderParameter1D(h=p["h0"], A=0.0, dx=dx, cells=int(round(p["L"] / dx)), delta0=p["delta0"],
                          beta=p["beta"], alpha=p["alpha"], left={"flux": J0}, right="outflow", dt_max=0.2,
-                         delta_range=(0.5, 1.8), seed=1e-6)
+                         delta_range=(0.5, 1.8), seed=1e-6, inlet_A="zero_gradient")
     r = s.run(np.arange(1.0, t_end + 1.0))
     out = np.diff(r.mass_out)
     T_out = np.diff(onsets(r.t[1:], out, 0.05 * J0))[-4:].mean()

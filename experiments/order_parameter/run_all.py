@@ -5,7 +5,8 @@
 1. phase_diagram.png: h_min(δ), h_c(δ) (formulas) and the boundaries located with the solver by bisection.
 2. uphill_speed.png: 1D cross-sections (h0 = 5.5, β = 0.25, α = 0.05): uphill front speed against δ0.
 3. avalanche_2d.png: 2D point perturbation at δ0 = 1.03 (downhill only) and 1.06 (also uphill): A and h − h0.
-4. fixed_flux.png: a fed chute (δ0 = 1.05, β = 1, α = 0.05): space-time plot of h and period against J0.
+4. fixed_flux.png: a fed chute (δ0 = 1.05, β = 1, α = 0.05): space-time plot of h and period against J0
+   (inlet ∂A/∂x = 0, inlet_A = "zero_gradient", as recorded; the default is now the literal inlet).
 About two minutes on one core.
 """
 from __future__ import annotations
@@ -118,7 +119,8 @@ def avalanche_2d():
 def fixed_flux():
     def fed(J0, T):
         s = OrderParameter1D(h=2.5, A=0.0, dx=0.5, cells=120, delta0=1.05, beta=1.0, alpha=0.05,
-                             left={"flux": J0}, right="outflow", dt_max=0.2, delta_range=CLIP, seed=1e-6)
+                             left={"flux": J0}, right="outflow", dt_max=0.2, delta_range=CLIP, seed=1e-6,
+                             inlet_A="zero_gradient")
         r = s.run(np.arange(1.0, T + 1.0))
         out = np.diff(r.mass_out)
         on = out > 0.05 * J0
