@@ -27,7 +27,7 @@ import numpy as np
 from savage_hutter.models.order_parameter import OrderParameter1D, branch_amplitudes, h_min
 
 SETS = {
-    "lecture": dict(L=100.0, h0=3.0, delta0=1.2, beta=0.25, alpha=0.15, J=(0.55, 0.6, 0.65, 1.6), t_end=40000.0),
+    "lecture": dict(L=100.0, h0=3.0, delta0=1.2, beta=0.25, alpha=0.15, J=(0.575, 0.6, 0.65, 1.6), t_end=40000.0),
     "thin": dict(L=60.0, h0=2.5, delta0=1.05, beta=1.0, alpha=0.05, J=(0.7, 0.72, 0.8, 1.0), t_end=20000.0),
     "slow": dict(L=100.0, h0=3.0, delta0=1.2, beta=0.25, alpha=0.025, J=(0.205, 0.21), t_end=40000.0),
 }
