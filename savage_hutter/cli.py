@@ -157,6 +157,8 @@ def _hazard(args) -> int:
     if not threshold > 0:
         return _fail("--threshold", f"got {threshold!r}; must be > 0 (m)")
     line = hazard.read_polyline(args.path, "--path") if args.path else None
+    if "exceedance_probability" not in ds:
+        hazard.check_scene(ds)  # before anything is written: a reduced-model run has no runout
     written = hazard.export_geotiffs(ds, path, args.geotiff) if args.geotiff else []
     if "exceedance_probability" in ds:
         lengths = ds["runout_length"].values
@@ -198,14 +200,11 @@ def main(argv=None) -> int:
 
         cfg = load_config(args.config, args.overrides)
         if args.command == "check":
-            if cfg["scene"]["dimension"] == 2:
-                from .grids.raster2d import scene_from_config
+            from .runner import build_scene
 
-                scene_from_config(cfg)  # loads the DEM and the release, so file contents are checked too
-            else:
-                from .grids.chute1d import Chute
-
-                Chute.from_config(cfg)  # builds geometry and initial state, so file contents are checked too
+            # the scene `run` would step (1D chute, 2D raster, order-parameter or erosion scene), built but not
+            # advanced: geometry, DEM, release, initial state and their files are checked too
+            build_scene(cfg)
             print(f"ok: {args.config}")
             return 0
         from .runner import RunFailed, run

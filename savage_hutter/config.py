@@ -369,7 +369,7 @@ def _validate_domain(table) -> dict:
     if dom["bed_offset"]:
         bed = dom["bed_offset"]
         shape = bed.get("shape", "bump")
-        if shape not in BED_OFFSET_KEYS:
+        if not isinstance(shape, str) or shape not in BED_OFFSET_KEYS:
             raise ConfigError("domain.bed_offset.shape", f"got {shape!r}; allowed: bump, step, file")
         dom["bed_offset"] = _restricted("domain.bed_offset", bed, BED_OFFSET, BED_OFFSET_KEYS[shape] | {"shape"},
                                         f'shape = "{shape}"')
@@ -388,7 +388,7 @@ def _validate_initial(table, domain) -> dict:
     shape = table.get("shape")
     if shape is None:
         raise ConfigError("initial.shape", "missing; allowed: " + ", ".join(f'"{s}"' for s in SHAPES) + ", or give file")
-    if shape not in SHAPES:
+    if not isinstance(shape, str) or shape not in SHAPES:
         raise ConfigError("initial.shape", f"got {shape!r}; allowed: " + ", ".join(f'"{s}"' for s in SHAPES))
     schema = {"shape": Key(str, doc="initial shape")} | SHAPES[shape]
     out = validate_table("initial", table, schema)
@@ -468,7 +468,8 @@ def _validate_output(table, t_end: float, schema=None, plots=None) -> dict:
     out["times"] = sorted(float(t) for t in out["times"])
     for i, name in enumerate(out["plots"]):
         if name not in plots:
-            raise ConfigError(f"output.plots[{i}]", f"got {name!r}; allowed: " + ", ".join(f'"{p}"' for p in plots))
+            raise ConfigError(f"output.plots[{i}]", f"got {name!r}; allowed: "
+                              + (", ".join(f'"{p}"' for p in plots) or "none (this scene type has no plots)"))
     return out
 
 

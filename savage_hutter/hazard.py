@@ -182,9 +182,26 @@ def runout(ds, path=None, threshold: float = RUNOUT_THRESHOLD, field: str = "h_m
     """Runout length and alpha angle of a run's dataset (1D or 2D); see the module docstring."""
     if field not in ds:
         raise ConfigError("hazard.field", f"the dataset has no variable {field!r}")
+    check_scene(ds)
     if "x" in ds.dims and "y" in ds.dims:
         return _runout_2d(ds, path, threshold, field)
     return _runout_1d(ds, threshold, field)
+
+
+def check_scene(ds) -> None:
+    """Raise ConfigError unless `ds` is a Saint-Venant run (1D or 2D, with or without [erosion]): a reduced
+    model (order parameter, two-layer kinematic) stores no bed geometry for the runout and alpha angle."""
+    text = ds.attrs.get("config")
+    equations = tomllib.loads(text).get("scene", {}).get("equations", "saint_venant") if text else "saint_venant"
+    if equations != "saint_venant":
+        raise ConfigError("scene.equations", f"got {equations!r} (the run's config); the runout and alpha angle "
+                          'need a "saint_venant" run (1D or 2D, with or without [erosion])')
+
+
+def _bed(ds) -> np.ndarray:
+    """The (y, x) bed elevation b; a run whose bed evolves ([erosion]: b over time) gives its first frame."""
+    b = ds["b"]
+    return (b.isel(time=0) if "time" in b.dims else b).values
 
 
 def _release_mask(ds) -> np.ndarray:
@@ -199,7 +216,7 @@ def _nan_runout(threshold, z_top=math.nan, top=(math.nan, math.nan), s_top=math.
 
 def _runout_2d(ds, path, threshold, field) -> Runout:
     x, y = ds["x"].values, ds["y"].values
-    b = ds["b"].values
+    b = _bed(ds)
     X, Y = np.meshgrid(x, y)
     released = _release_mask(ds)
     if not released.any():
@@ -367,7 +384,7 @@ def summary_png(ds, png_path: str | Path, path=None, threshold: float = RUNOUT_T
         ax.set_ylabel("elevation (m)")
         ax.legend(fontsize=8)
     else:
-        x, y, b = ds["x"].values, ds["y"].values, ds["b"].values
+        x, y, b = ds["x"].values, ds["y"].values, _bed(ds)
         dx = float(x[1] - x[0])
         extent = (x[0] - dx / 2, x[-1] + dx / 2, y[0] - dx / 2, y[-1] + dx / 2)
         fig, ax = plt.subplots(figsize=(8, 6), dpi=110)

@@ -55,10 +55,31 @@ def _progress(enabled: bool, total: float):
                 bar_format="{l_bar}{bar}| {n:.3g}/{total:.3g} s [{elapsed}<{remaining}]")
 
 
+def uses_model(cfg: Config) -> bool:
+    """True for a scene that a model's scene class runs (savage_hutter.models.scene_class): [scene] equations
+    other than "saint_venant", or a Saint-Venant scene with [erosion]."""
+    return cfg["scene"]["equations"] != "saint_venant" or bool(cfg.get("erosion"))
+
+
+def build_scene(cfg: Config):
+    """The scene object that `run(cfg)` steps, built (geometry, initial state, files read) but not advanced:
+    the model's scene class, the 2D raster or the 1D chute, by the same dispatch as `run`. `savage-hutter
+    check` and `sweep --check` build it to validate a config; raises ConfigError (or TerrainError)."""
+    if uses_model(cfg):
+        from .models import scene_class
+
+        return scene_class(cfg).from_config(cfg)
+    if cfg["scene"]["dimension"] == 2:
+        from .grids.raster2d import scene_from_config
+
+        return scene_from_config(cfg)[0]
+    return Chute.from_config(cfg)
+
+
 def run(config, output: str | Path | None = None, overrides=(), quiet: bool = True):
     """Run a scene; see CONTRACT.md. Returns the xarray.Dataset that is (or would be) written."""
     cfg = config if isinstance(config, Config) else load_config(config, overrides)
-    if cfg["scene"]["equations"] != "saint_venant" or cfg.get("erosion"):
+    if uses_model(cfg):
         return run_model(cfg, output, quiet)
     if cfg["scene"]["dimension"] == 2:
         return run_2d(cfg, output, quiet)

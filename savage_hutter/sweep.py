@@ -217,7 +217,7 @@ def _validate_parameters(table, settings) -> list[Parameter]:
         if kind is None:
             raise ConfigError(where, "give values = [...] (a grid) or distribution = "
                               + " | ".join(f'"{d}"' for d in DISTRIBUTIONS))
-        if kind not in DISTRIBUTIONS:
+        if not isinstance(kind, str) or kind not in DISTRIBUTIONS:
             raise ConfigError(f"{where}.distribution", f"got {kind!r}; allowed: "
                               + ", ".join(f'"{d}"' for d in DISTRIBUTIONS))
         args = validate_table(where, rest, DISTRIBUTIONS[kind])
@@ -351,14 +351,9 @@ def validate_members(sweep: Sweep, items: list[Member]) -> dict[int, str]:
             continue
         checked.add(signature)
         try:
-            if cfg["scene"]["dimension"] == 2:
-                from .grids.raster2d import scene_from_config
+            from .runner import build_scene
 
-                scene_from_config(cfg)
-            else:
-                from .grids.chute1d import Chute
-
-                Chute.from_config(cfg)
+            build_scene(cfg)  # the scene the member's run steps, of whatever scene type
         except (ConfigError, TerrainError) as exc:
             raise ConfigError(exc.key, f"{exc.message} (member {m.index}: {_describe(m.parameters)})") from None
     return expected

@@ -178,3 +178,250 @@ def test_existing_output_is_replaced_atomically(tmp_path):
 def test_python_m_and_console_script_agree(tmp_path):
     result = cli("check", DEFAULT)
     assert result.returncode == 0 and result.stdout.startswith("ok")
+
+
+# ------------------------------------------------------------------------------------------------------------
+# `check` builds the scene `run` would step, for every scene type (it used to build a Saint-Venant Chute or
+# raster for every config: KeyError 'profile' on a 1D order-parameter or kinematic config, KeyError 'topography'
+# on their 2D forms, and [erosion] unchecked on a 2D Saint-Venant scene)
+EXPERIMENTS = ROOT / "experiments"
+OP_2D = """[scene]
+equations = "order_parameter"
+dimension = 2
+[order_parameter]
+delta0 = 1.06
+beta = 0.25
+alpha = 0.05
+[domain]
+x_max = 20.0
+cells = 20
+y_max = 10.0
+cells_y = 10
+[initial]
+thickness = 5.5
+perturbation = { shape = "disc", center = [10.0, 5.0], radius = 3.0, A = 1.2 }
+[boundary]
+west = "no_flux"
+east = "outflow"
+south = "periodic"
+north = "periodic"
+[time]
+t_end = 1.0
+"""
+KINEMATIC_2D = """[scene]
+equations = "two_layer_kinematic"
+dimension = 2
+[erosion]
+law = "brdg"
+v_up = 0.5
+theta_n_deg = 30.0
+rolling_speed = 0.5
+erodible_thickness = 0.0
+source = { rate = 0.2, x = 0.31, y = 0.31, radius = 0.011, t_end = 1.0 }
+[domain]
+x_max = 0.62
+cells = 31
+y_max = 0.62
+cells_y = 31
+[time]
+t_end = 1.0
+"""
+COUPLED_2D = """[scene]
+dimension = 2
+[topography]
+scene = "tilted_plane"
+slope_deg = 35.0
+dx = 2.0
+length = 40.0
+width = 20.0
+[release]
+shape = "paraboloid"
+center = [-10.0, 0.0]
+radius = 6.0
+height = 2.0
+[friction]
+law = "coulomb"
+delta_deg = 20.0
+[erosion]
+law = "brdg"
+v_up = 0.2
+theta_n_deg = 30.0
+erodible_thickness = 0.5
+[time]
+t_end = 1.0
+"""
+# scene type -> (config: a shipped experiment, or TOML text for a type no experiment ships yet, the class that
+# `run` steps, a bad --set and the start of its one-line error)
+SCENE_TYPES = {
+    "saint_venant_1d": ("dam_break.toml", "Chute", 'initial.shape=["box"]', "error: initial.shape: got ['box']; allowed:"),
+    "saint_venant_1d_order_parameter_friction": ("friction/order_parameter_flowing.toml", "Chute",
+                                                 'friction.law={name="coulomb"}', "error: friction.law: got {'name'"),
+    "saint_venant_2d": ("hard_cases/stop_on_runout_2d.toml", "Raster2D", 'friction.law=["coulomb"]',
+                        "error: friction.law: got ['coulomb']; allowed:"),
+    "order_parameter_1d": ("order_parameter/front_1d.toml", "OrderParameterScene", 'boundary.left="outflow"',
+                           "error: boundary.left: got 'outflow'; allowed:"),
+    "order_parameter_2d": (OP_2D, "OrderParameterScene", 'boundary.north="no_flux"',
+                           "error: boundary.north: got 'no_flux'; must equal south ('periodic')"),
+    "two_layer_kinematic_1d": ("erosion/heap_kinematic.toml", "KinematicScene", 'erosion.law=["brdg"]',
+                               "error: erosion.law: got ['brdg']; allowed:"),
+    "two_layer_kinematic_2d": (KINEMATIC_2D, "KinematicScene", "domain.y_max=0.0",
+                               "error: domain.y_max: got 0.0; must exceed y_min"),
+    "saint_venant_1d_erosion": ("erosion/coupled_slope.toml", "Coupled1D", 'erosion.law="magic"',
+                                "error: erosion.law: got 'magic'; allowed:"),
+    # built by Coupled2D.from_config only: check used to pass it (exit 0) and run to fail
+    "saint_venant_2d_erosion": (COUPLED_2D, "Coupled2D", "erosion.erodible_x=[0.0, 1.0]",
+                                "error: erosion.erodible_x: only used in 1D"),
+}
+
+
+def scene_type(raw: dict) -> str:
+    scene = raw.get("scene", {})
+    equations, dim = scene.get("equations", "saint_venant"), scene.get("dimension", 1)
+    name = f"{equations}_{dim}d"
+    if equations == "saint_venant" and "erosion" in raw:
+        name += "_erosion"
+    elif equations == "saint_venant" and raw.get("friction", {}).get("law") == "order_parameter":
+        name += "_order_parameter_friction"
+    return name
+
+
+def scene_config(kind: str, tmp_path: Path) -> Path:
+    source = SCENE_TYPES[kind][0]
+    if "\n" not in source:
+        return EXPERIMENTS / source
+    path = tmp_path / f"{kind}.toml"
+    path.write_text(source)
+    return path
+
+
+def test_every_shipped_scene_type_has_a_check_case():
+    import tomllib
+
+    from savage_hutter.config import SECTIONS
+
+    shipped = {}
+    for path in sorted(EXPERIMENTS.rglob("*.toml")):
+        raw = tomllib.loads(path.read_text())
+        if set(raw) <= set(SECTIONS):  # scene configs, not suites, sweeps or dispersion tables
+            shipped.setdefault(scene_type(raw), path)
+    assert {"saint_venant_1d", "saint_venant_2d", "order_parameter_1d", "two_layer_kinematic_1d",
+            "saint_venant_1d_erosion"} <= set(shipped)
+    assert set(shipped) <= set(SCENE_TYPES), f"a scene type without a check case: {set(shipped) - set(SCENE_TYPES)}"
+    for kind, (source, *_) in SCENE_TYPES.items():
+        if "\n" not in source:
+            assert scene_type(tomllib.loads((EXPERIMENTS / source).read_text())) == kind
+
+
+@pytest.mark.parametrize("kind", sorted(SCENE_TYPES))
+def test_check_builds_the_scene_of_every_type(kind, tmp_path, capsys, monkeypatch):
+    # in-process (the imports are shared, so the 2D scenes stay quick): exit 0, "ok", nothing on stderr, and the
+    # scene built is the class `run` steps, at t = 0 with no step taken (check runs nothing)
+    from savage_hutter import cli, runner
+
+    built = []
+    real = runner.build_scene
+    monkeypatch.setattr(runner, "build_scene", lambda cfg: built.append(real(cfg)) or built[-1])
+    monkeypatch.setattr(runner, "_drive", lambda *a, **k: pytest.fail("check must not run the scene"))
+    config = scene_config(kind, tmp_path)
+    assert cli.main(["check", str(config)]) == 0
+    out, err = capsys.readouterr()
+    assert out == f"ok: {config}\n" and err == ""
+    (scene,) = built
+    assert type(scene).__name__ == SCENE_TYPES[kind][1]
+    assert scene.time == 0.0 and scene.steps == 0
+
+
+@pytest.mark.parametrize("kind", sorted(SCENE_TYPES))
+def test_check_bad_value_exits_2_with_one_line_per_scene_type(kind, tmp_path, capsys):
+    from savage_hutter import cli
+
+    _, _, override, message = SCENE_TYPES[kind]
+    assert cli.main(["check", str(scene_config(kind, tmp_path)), "--set", override]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.count("\n") == 1 and err.startswith(message), err
+
+
+def test_check_order_parameter_1d_subprocess_no_traceback():
+    # the reported crash, as the user ran it
+    result = cli("check", EXPERIMENTS / "order_parameter" / "front_1d.toml")
+    assert result.returncode == 0 and result.stdout.startswith("ok") and result.stderr == "", result.stderr
+    result = cli("check", EXPERIMENTS / "order_parameter" / "front_1d.toml", "--set", "initial.perturbation.shape=[]")
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    assert result.stderr.strip().splitlines() == ["error: initial.perturbation.shape: got []; allowed: \"disc\", \"box\""]
+
+
+def test_check_plots_of_a_scene_type_without_plots_say_so(tmp_path, capsys):
+    from savage_hutter import cli
+
+    assert cli.main(["check", str(scene_config("order_parameter_2d", tmp_path)), "--set", 'output.plots=["maps"]']) == 2
+    assert capsys.readouterr().err == "error: output.plots[0]: got 'maps'; allowed: none (this scene type has no plots)\n"
+
+
+@pytest.mark.parametrize("kind", ["order_parameter_1d", "two_layer_kinematic_2d", "saint_venant_2d_erosion"])
+def test_run_bad_value_exits_2_before_writing(kind, tmp_path, capsys):
+    from savage_hutter import cli
+
+    out_nc = tmp_path / "x.nc"
+    _, _, override, message = SCENE_TYPES[kind]
+    assert cli.main(["run", str(scene_config(kind, tmp_path)), "--set", override, "--output", str(out_nc),
+                     "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(message), err
+    assert not out_nc.exists() and not list(tmp_path.glob("*.part"))
+
+
+@pytest.mark.parametrize("kind", ["order_parameter_1d", "two_layer_kinematic_1d", "order_parameter_2d"])
+def test_sweep_check_builds_every_scene_type(kind, tmp_path, capsys):
+    # sweep --check built a Saint-Venant Chute for every member too (KeyError 'profile')
+    from savage_hutter import cli
+
+    base = scene_config(kind, tmp_path)
+    key, values = {"order_parameter_1d": ("order_parameter.delta0", "[1.04, 1.05]"),
+                   "two_layer_kinematic_1d": ("erosion.v_up", "[1.0, 2.0]"),
+                   "order_parameter_2d": ("order_parameter.delta0", "[1.06]")}[kind]
+    sweep = tmp_path / "sweep.toml"
+    sweep.write_text(f'[sweep]\nname = "s"\nbase = "{base}"\n\n[[parameters]]\nkey = "{key}"\nvalues = {values}\n')
+    assert cli.main(["sweep", str(sweep), "--check"]) == 0
+    assert capsys.readouterr().out.startswith(f"ok: {sweep}: ")
+    sweep.write_text(f'[sweep]\nname = "s"\nbase = "{base}"\n\n[[parameters]]\nkey = "{key}"\nvalues = ["x"]\n')
+    assert cli.main(["sweep", str(sweep), "--check"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"error: {key}: got 'x'") and "(member 0: " in err, err
+    sweep.write_text(f'[sweep]\nname = "s"\nbase = "{base}"\n\n[[parameters]]\nkey = "{key}"\ndistribution = []\n')
+    assert cli.main(["sweep", str(sweep), "--check"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: parameters[0].distribution: got []; allowed:") and err.count("\n") == 1, err
+
+
+def _short_run(kind, tmp_path, name):
+    out_nc = tmp_path / f"{name}.nc"
+    config = scene_config(kind, tmp_path)
+    result = cli("run", config, "--output", out_nc, "--quiet", "--set", "time.t_end=0.05", "--set", "output.plots=[]",
+                 "--set", "output.every=0.0")
+    assert result.returncode == 0, result.stderr
+    return out_nc
+
+
+def test_hazard_on_each_scene_type(tmp_path):
+    # a reduced-model run has no bed geometry for the runout: one line naming scene.equations, exit 2, nothing
+    # written (it was KeyError 'profile' in 1D, KeyError 'b' in 2D); a 2D run with [erosion] stores b over time,
+    # and the PNG took the whole (time, y, x) array (ValueError); the runout uses the bed of the first frame
+    for kind, equations in (("order_parameter_1d", "order_parameter"), ("two_layer_kinematic_1d", "two_layer_kinematic"),
+                            ("order_parameter_2d", "order_parameter")):
+        nc = _short_run(kind, tmp_path, kind)
+        result = cli("hazard", nc, "--png", "--json")
+        assert result.returncode == 2 and "Traceback" not in result.stderr, result.stderr
+        assert result.stderr.strip().splitlines() == [
+            f"error: scene.equations: got '{equations}' (the run's config); the runout and alpha angle need a "
+            '"saint_venant" run (1D or 2D, with or without [erosion])']
+        assert not list(tmp_path.glob(f"{kind}_*"))
+    nc = _short_run("saint_venant_2d_erosion", tmp_path, "coupled")
+    result = cli("hazard", nc, "--png", "--json")
+    assert result.returncode == 0, result.stderr
+    assert (tmp_path / "coupled_hazard.png").stat().st_size > 1000
+    import json
+
+    report = json.loads(result.stdout.splitlines()[0])
+    with xr.open_dataset(nc, decode_times=False) as ds:
+        b0 = ds["b"].isel(time=0).values
+        assert report["z_top"] in b0 and report["z_end"] in b0 and report["runout_length"] > 0

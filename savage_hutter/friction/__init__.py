@@ -78,7 +78,7 @@ def build(table: dict, path: str = "friction") -> FrictionLaw:
     name = table.get("law")
     if name is None:
         raise ConfigError(f"{path}.law", "missing; allowed: " + ", ".join(f'"{n}"' for n in LAWS))
-    if name not in LAWS:
+    if not isinstance(name, str) or name not in LAWS:
         raise ConfigError(f"{path}.law", f"got {name!r}; allowed: " + ", ".join(f'"{n}"' for n in LAWS))
     law_id, module = LAWS[name]
     schema = dict(COMMON_SCHEMA)

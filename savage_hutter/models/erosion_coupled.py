@@ -88,7 +88,7 @@ def validate_erosion(table: dict, path: str = "erosion", schema: dict | None = N
     if not isinstance(table, dict):
         raise ConfigError(path, "must be a table")
     law = table.get("law")
-    if law not in LAW_KEYS:
+    if not isinstance(law, str) or law not in LAW_KEYS:
         raise ConfigError(f"{path}.law", f"got {law!r}; allowed: \"bcre\", \"brdg\"")
     used = (set(schema) - set().union(*LAW_KEYS.values())) | LAW_KEYS[law]
     # a table already filled with the defaults of every key (validate_table against CONFIG_KEYS) is accepted:

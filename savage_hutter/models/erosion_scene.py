@@ -131,7 +131,7 @@ def _section(cfg, name: str, dimension: int) -> dict:
     raw = prune_filled(dict(cfg.get(name, {}) or {}), schema, CONFIG_KEYS[name])
     if name == "erosion":
         law = raw.get("law")
-        if law not in LAW_KEYS:
+        if not isinstance(law, str) or law not in LAW_KEYS:
             raise ConfigError("erosion.law", f"got {law!r}; allowed: \"bcre\", \"brdg\"")
         other = set().union(*LAW_KEYS.values()) - LAW_KEYS[law]
         defaults = {kk: v for kk, v in raw.items() if kk in other and same_value(v, schema[kk].default)}

@@ -288,7 +288,7 @@ class OrderParameterScene:
         pert = ini["perturbation"]
         if pert:
             kind = pert.get("shape")
-            if kind not in _PERTURBATION:
+            if not isinstance(kind, str) or kind not in _PERTURBATION:
                 raise ConfigError("initial.perturbation.shape", f'got {kind!r}; allowed: "disc", "box"')
             p = validate_table("initial.perturbation", pert, _PERTURBATION[kind])
             X = x if y is None else np.meshgrid(x, y)[0]
