@@ -354,6 +354,94 @@ def _criterion_y(m, geo, j, i, dx, dy, kk, g, law, params, dry):
 
 
 # ---------------------------------------------------------------------------------------------
+@njit(inline="always", cache=True, error_model="numpy")
+def _flux_select(ml, ul, tl, mr, ur, tr, m1, m2, o1, o2, k_face, p_coef, chi):
+    """`_flux_of_states` (with core.riemann.hll_flux) without branches: every case is evaluated and the one
+    that the branches of `_flux_of_states` take is selected, with the same arithmetic, so the result is
+    bit-for-bit that of `_flux_of_states` (values of the cases not taken, including divisions by zero, are
+    discarded). A loop over faces of this vectorises (SIMD)."""
+    closed1 = o1 == 0.0
+    closed2 = o2 == 0.0
+    mirror2 = closed2 and not closed1
+    ml_ = mr if closed1 else ml
+    ul_ = -ur if closed1 else ul
+    tl_ = tr if closed1 else tl
+    mr_ = ml if mirror2 else mr
+    ur_ = -ul if mirror2 else ur
+    tr_ = tl if mirror2 else tr
+    zero = (closed1 and closed2) or (m1 <= 0.0 and m2 <= 0.0)
+    # hll_flux(ml_, ul_, mr_, ur_, k_face, chi)
+    a_left = math.sqrt(max(chi * (chi - 1.0) * ul_ * ul_ + k_face * ml_, 0.0))
+    a_right = math.sqrt(max(chi * (chi - 1.0) * ur_ * ur_ + k_face * mr_, 0.0))
+    left_dry = ml_ <= 0.0
+    right_dry = mr_ <= 0.0
+    if left_dry:
+        s_left = chi * ur_ - 2.0 * a_right
+        s_right = chi * ur_ + a_right
+    elif right_dry:
+        s_left = chi * ul_ - a_left
+        s_right = chi * ul_ + 2.0 * a_left
+    else:
+        s_left = min(chi * ul_ - a_left, chi * ur_ - a_right)
+        s_right = max(chi * ul_ + a_left, chi * ur_ + a_right)
+    q_left = ml_ * ul_
+    q_right = mr_ * ur_
+    f_left = chi * q_left * ul_ + 0.5 * k_face * ml_ * ml_
+    f_right = chi * q_right * ur_ + 0.5 * k_face * mr_ * mr_
+    speed = max(abs(s_left), abs(s_right))
+    inv = 1.0 / (s_right - s_left)
+    fm_star = (s_right * q_left - s_left * q_right + s_left * s_right * (mr_ - ml_)) * inv
+    fn_star = (s_right * f_left - s_left * f_right + s_left * s_right * (q_right - q_left)) * inv
+    fm = q_left if s_left >= 0.0 else (q_right if s_right <= 0.0 else fm_star)
+    fn = f_left if s_left >= 0.0 else (f_right if s_right <= 0.0 else fn_star)
+    if left_dry and right_dry:
+        fm = 0.0
+        fn = 0.0
+        speed = 0.0
+    pressure_t = p_coef * (ml_ * ml_ + mr_ * mr_)
+    ft = chi * fm * (tl_ if fm >= 0.0 else tr_) + pressure_t
+    if closed1 or closed2:
+        fm = 0.0
+        ft = pressure_t
+    if zero:
+        fm = 0.0
+        fn = 0.0
+        ft = 0.0
+        speed = 0.0
+    return fm, fn, ft, speed
+
+
+@njit(cache=True, error_model="numpy")
+def _flux_row(ml, ul, tl, mr, ur, tr, m1, m2, o1, o2, kf, pf, fm_out, fn_out, ft_out, speed, a, b, shift, chi):
+    """Fluxes of the faces a..b-1 of one row: face i between the left state (ml, ul, tl)[i] (cell m1[i], open
+    o1[i]) and the right state (mr, ur, tr)[i + shift] (cell m2[i + shift], open o2[i + shift]), face
+    coefficients kf[i], pf[i]; (fm, fn, ft)_out[i] and speed[i] (the largest speed, reduced by the caller).
+    A separate (not inlined) function of 1D rows, so that the loop vectorises."""
+    for k in range(b - a):
+        i = a + k
+        c = i + shift
+        fm, fn, ft, sp = _flux_select(ml[i], ul[i], tl[i], mr[c], ur[c], tr[c], m1[i], m2[c], o1[i], o2[c], kf[i],
+                                      pf[i], chi)
+        fm_out[i] = fm
+        fn_out[i] = fn
+        ft_out[i] = ft
+        speed[i] = sp
+
+
+@njit(cache=True, error_model="numpy")
+def _film_row(m, p, q, up, uq, a, b, dry):
+    """up[i], uq[i] = film velocities of (m, p)[i], (m, q)[i] for i in a..b-1 (`film_velocity` with selects:
+    the same arithmetic, vectorisable)."""
+    dry2 = dry * dry
+    for k in range(b - a):
+        i = a + k
+        mm = m[i]
+        vp = p[i] / mm if mm >= dry else p[i] * mm / dry2
+        vq = q[i] / mm if mm >= dry else q[i] * mm / dry2
+        up[i] = vp if mm > 0.0 else 0.0
+        uq[i] = vq if mm > 0.0 else 0.0
+
+
 @njit(parallel=True, cache=True, error_model="numpy")
 def compute_fluxes(m, px, py, geo, work, box, par, ipar, law, params, speed_rows):
     """Face fluxes of the state (m, px, py) on the box; returns (S_x max, S_y max).
@@ -361,13 +449,17 @@ def compute_fluxes(m, px, py, geo, work, box, par, ipar, law, params, speed_rows
     x-face (j, i) lies between cells (j, i) and (j, i+1); y-face (j, i) between (j, i) and (j+1, i).
     Fluxes are stored in work[W_FX*] / work[W_FY*] and the film velocities of (m, px, py) in work[W_UX] /
     work[W_UY] (on the box plus two cells), for `hold_faces` and `stage_update`. One parallel sweep over the
-    rows computes the x-faces of row j and the y-faces between rows j and j + 1.
+    rows computes the x-faces of row j and the y-faces between rows j and j + 1. The face states of a row are
+    put into row buffers (at first order, limiter none, they are the cells' own values and are read in
+    place), and the fluxes of the row are computed from them by `_flux_row`, whose loop vectorises; the
+    largest speed is reduced from its row buffer.
     """
     ny, nx = m.shape
     j0, j1, i0, i1 = box[0], box[1], box[2], box[3]
     dry = par[P_DRY]
     chi = par[P_CHI]
     limiter = ipar[I_LIMITER]
+    first_order = limiter == LIMITER_NONE
     open_ = geo[GEO_OPEN]
     fxk = geo[GEO_FXK]
     fxp = geo[GEO_FXP]
@@ -389,80 +481,89 @@ def compute_fluxes(m, px, py, geo, work, box, par, ipar, law, params, speed_rows
     iv0 = max(i0 - 2, 0)
     iv1 = min(i1 + 2, nx)
     for j in prange(jv0, jv1):
-        for i in range(iv0, iv1):
-            mm = m[j, i]
-            ux[j, i] = film_velocity(mm, px[j, i], dry)
-            uy[j, i] = film_velocity(mm, py[j, i], dry)
+        _film_row(m[j], px[j], py[j], ux[j], uy[j], iv0, iv1, dry)
     # rows of faces j0-1..j1-1 in blocks of at least ROW_BLOCK rows, the blocks in parallel; within a block the
-    # rows go in order, so that each cell is reconstructed once for both of its y-faces: bm, bu, bt hold the +y
-    # face values of row j (from the previous row, or the block's prologue). The blocks do not depend on the
+    # rows go in order, so that each cell is reconstructed once for both of its y-faces: (bm, bu, bt) hold the
+    # +y face values of row j (from the previous row, or the block's prologue). The blocks do not depend on the
     # thread count, and neither do the results.
     rows = j1 - (j0 - 1)
     nb = max(1, rows // ROW_BLOCK)
     for b in prange(nb):
         ja = j0 - 1 + (rows * b) // nb
         jb = j0 - 1 + (rows * (b + 1)) // nb
+        speed = np.zeros(nx)
+        # second order: +y face values of the current row (b*), -y and +y face values of the next row (q*, n*),
+        # and the +x / -x face values of a row (e*, w*)
         bm = np.zeros(nx)
         bu = np.zeros(nx)
         bt = np.zeros(nx)
-        r = ja
-        for i in range(i0, i1):
-            if open_[r, i] != 0.0:
-                bm[i], bu[i], bt[i], _, _, _ = _reconstruct_both(
-                    m[r - 1, i], m[r, i], m[r + 1, i], uy[r - 1, i], uy[r, i], uy[r + 1, i],
-                    ux[r - 1, i], ux[r, i], ux[r + 1, i], open_[r - 1, i] == 0.0 or open_[r + 1, i] == 0.0,
-                    ky[r, i], limiter, dry)
-        for j in range(ja, jb):
-            if j >= j0:
-                # x-faces of row j: faces i0-1..i1-1
-                smax = 0.0
-                # each cell is reconstructed once, for both of its x-faces: (pm, pu, pt) is the +x face value of
-                # the cell left of the face (from the previous face), (qm, qu, qt) the -x face value of the right cell
-                pm = pu = pt = 0.0
-                c = i0 - 1
-                if open_[j, c] != 0.0:
-                    pm, pu, pt, _, _, _ = _reconstruct_both(
-                        m[j, c - 1], m[j, c], m[j, c + 1], ux[j, c - 1], ux[j, c], ux[j, c + 1],
-                        uy[j, c - 1], uy[j, c], uy[j, c + 1], open_[j, c - 1] == 0.0 or open_[j, c + 1] == 0.0,
-                        kx[j, c], limiter, dry)
-                for i in range(i0 - 1, i1):
-                    c = i + 1
-                    nm = nu = nt = qm = qu = qt = 0.0
-                    if open_[j, c] != 0.0:
-                        nm, nu, nt, qm, qu, qt = _reconstruct_both(
-                            m[j, c - 1], m[j, c], m[j, c + 1], ux[j, c - 1], ux[j, c], ux[j, c + 1],
-                            uy[j, c - 1], uy[j, c], uy[j, c + 1], open_[j, c - 1] == 0.0 or open_[j, c + 1] == 0.0,
-                            kx[j, c], limiter, dry)
-                    fm, fn, ft, sp = _flux_of_states(pm, pu, pt, qm, qu, qt, m[j, i], m[j, c], open_[j, i],
-                                                     open_[j, c], fxk[j, i], fxp[j, i], chi)
-                    pm = nm
-                    pu = nu
-                    pt = nt
-                    fxm[j, i] = fm
-                    fxn[j, i] = fn
-                    fxt[j, i] = ft
-                    smax = max(smax, sp)
-                speed_rows[0, j] = smax
-
-            # y-faces between rows j and j+1: columns i0..i1-1
-            smax = 0.0
-            r = j + 1
+        qm = np.zeros(nx)
+        qu = np.zeros(nx)
+        qt = np.zeros(nx)
+        nm = np.zeros(nx)
+        nu = np.zeros(nx)
+        nt = np.zeros(nx)
+        em = np.zeros(nx)
+        eu = np.zeros(nx)
+        et = np.zeros(nx)
+        wm = np.zeros(nx)
+        wu = np.zeros(nx)
+        wt = np.zeros(nx)
+        if not first_order:
+            r = ja
             for i in range(i0, i1):
-                nm = nu = nt = qm = qu = qt = 0.0
                 if open_[r, i] != 0.0:
-                    nm, nu, nt, qm, qu, qt = _reconstruct_both(
+                    bm[i], bu[i], bt[i], _, _, _ = _reconstruct_both(
                         m[r - 1, i], m[r, i], m[r + 1, i], uy[r - 1, i], uy[r, i], uy[r + 1, i],
                         ux[r - 1, i], ux[r, i], ux[r + 1, i], open_[r - 1, i] == 0.0 or open_[r + 1, i] == 0.0,
                         ky[r, i], limiter, dry)
-                fm, fn, ft, sp = _flux_of_states(bm[i], bu[i], bt[i], qm, qu, qt, m[j, i], m[r, i], open_[j, i],
-                                                 open_[r, i], fyk[j, i], fyp[j, i], chi)
-                bm[i] = nm
-                bu[i] = nu
-                bt[i] = nt
-                fym[j, i] = fm
-                fyn[j, i] = fn
-                fyt[j, i] = ft
-                smax = max(smax, sp)
+        for j in range(ja, jb):
+            if j >= j0:
+                # x-faces of row j: faces i0-1..i1-1, between cells i and i + 1
+                if first_order:
+                    _flux_row(m[j], ux[j], uy[j], m[j], ux[j], uy[j], m[j], m[j], open_[j], open_[j], fxk[j],
+                              fxp[j], fxm[j], fxn[j], fxt[j], speed, i0 - 1, i1, 1, chi)
+                else:
+                    # each cell is reconstructed once, for both of its x-faces: e* its +x face value (the left
+                    # state of its east face), w* its -x face value (the right state of its west face)
+                    for c in range(i0 - 1, i1 + 1):
+                        if open_[j, c] != 0.0:
+                            em[c], eu[c], et[c], wm[c], wu[c], wt[c] = _reconstruct_both(
+                                m[j, c - 1], m[j, c], m[j, c + 1], ux[j, c - 1], ux[j, c], ux[j, c + 1],
+                                uy[j, c - 1], uy[j, c], uy[j, c + 1],
+                                open_[j, c - 1] == 0.0 or open_[j, c + 1] == 0.0, kx[j, c], limiter, dry)
+                        else:
+                            em[c] = eu[c] = et[c] = wm[c] = wu[c] = wt[c] = 0.0
+                    _flux_row(em, eu, et, wm, wu, wt, m[j], m[j], open_[j], open_[j], fxk[j], fxp[j], fxm[j],
+                              fxn[j], fxt[j], speed, i0 - 1, i1, 1, chi)
+                smax = 0.0
+                for i in range(i0 - 1, i1):
+                    smax = max(smax, speed[i])
+                speed_rows[0, j] = smax
+
+            # y-faces between rows j and j+1: columns i0..i1-1
+            r = j + 1
+            if first_order:
+                _flux_row(m[j], uy[j], ux[j], m[r], uy[r], ux[r], m[j], m[r], open_[j], open_[r], fyk[j], fyp[j],
+                          fym[j], fyn[j], fyt[j], speed, i0, i1, 0, chi)
+            else:
+                for i in range(i0, i1):
+                    if open_[r, i] != 0.0:
+                        nm[i], nu[i], nt[i], qm[i], qu[i], qt[i] = _reconstruct_both(
+                            m[r - 1, i], m[r, i], m[r + 1, i], uy[r - 1, i], uy[r, i], uy[r + 1, i],
+                            ux[r - 1, i], ux[r, i], ux[r + 1, i], open_[r - 1, i] == 0.0 or open_[r + 1, i] == 0.0,
+                            ky[r, i], limiter, dry)
+                    else:
+                        nm[i] = nu[i] = nt[i] = qm[i] = qu[i] = qt[i] = 0.0
+                _flux_row(bm, bu, bt, qm, qu, qt, m[j], m[r], open_[j], open_[r], fyk[j], fyp[j], fym[j], fyn[j],
+                          fyt[j], speed, i0, i1, 0, chi)
+                for i in range(i0, i1):
+                    bm[i] = nm[i]
+                    bu[i] = nu[i]
+                    bt[i] = nt[i]
+            smax = 0.0
+            for i in range(i0, i1):
+                smax = max(smax, speed[i])
             speed_rows[1, j + 1] = smax
     sx_max = 0.0
     sy_max = 0.0
