@@ -107,6 +107,7 @@ from ..friction.dispatch import COULOMB, basal_stress, static_stress
 NG = 2
 HALO = 3
 ROW_BLOCK = 32  # rows per block of compute_fluxes (at least)
+GHOST_READ = NG + 1  # fill_ghosts fills the edge ghosts within this many cells of the box
 G = 9.81
 
 STATUS_OK = 0
@@ -906,9 +907,16 @@ def _inflow_ghost(series, mode, time, m_in, pn_in, pt_in, c, sn, kg, dry):
 
 
 @njit(cache=True, error_model="numpy")
-def fill_ghosts(m, px, py, geo, ipar, par, series, modes, time):
+def fill_ghosts(m, px, py, geo, ipar, par, series, modes, time, box):
     """Fill NG ghost layers on every edge: outflow (zero gradient), periodic, inflow; wall ghosts are
-    closed cells (geo open = 0) and are left alone."""
+    closed cells (geo open = 0) and are left alone.
+
+    Only the ghosts the kernels can read for the box are filled: the kernels read the state at most NG cells
+    around the box, so an edge's ghosts are filled where the box comes within GHOST_READ (= NG + 1) cells of
+    it, over the rows (columns) of the box plus GHOST_READ. Ghosts further away keep stale values and are
+    never read (a box touching a periodic edge or next to an inflow edge spans its direction, so those edges
+    are filled whole). Without this, a small flow on a large grid maps and writes the edge pages of the state
+    planes every step."""
     ny, nx = m.shape
     dry = par[P_DRY]
     kg = par[P_K] * par[P_G]
@@ -917,7 +925,18 @@ def fill_ghosts(m, px, py, geo, ipar, par, series, modes, time):
     last_i = nx - NG - 1
     first_j = NG
     last_j = ny - NG - 1
-    for j in range(NG, ny - NG):
+    j0, j1, i0, i1 = box[0], box[1], box[2], box[3]
+    if j1 <= j0 or i1 <= i0:
+        return
+    if i0 - GHOST_READ >= NG:
+        bcw = -1  # west ghosts out of reach
+    if i1 + GHOST_READ <= nx - NG:
+        bce = -1
+    if j0 - GHOST_READ >= NG:
+        bcs = -1
+    if j1 + GHOST_READ <= ny - NG:
+        bcn = -1
+    for j in range(max(NG, j0 - GHOST_READ), min(ny - NG, j1 + GHOST_READ)):
         for k in range(NG):
             gw = NG - 1 - k
             ge = last_i + 1 + k
@@ -951,7 +970,7 @@ def fill_ghosts(m, px, py, geo, ipar, par, series, modes, time):
                 m[j, ge] = mg
                 px[j, ge] = -pn
                 py[j, ge] = pt
-    for i in range(nx):
+    for i in range(max(0, i0 - GHOST_READ), min(nx, i1 + GHOST_READ)):
         for k in range(NG):
             gs = NG - 1 - k
             gn = last_j + 1 + k
@@ -1175,7 +1194,7 @@ def advance(m, px, py, geo, work, peaks, box, par, ipar, law, params, series, mo
             # nothing wet: jump to t_stop
             time = t_stop
             break
-        fill_ghosts(m, px, py, geo, ipar, par, series, modes, time)
+        fill_ghosts(m, px, py, geo, ipar, par, series, modes, time, box)
         smx, smy = compute_fluxes(m, px, py, geo, work, box, par, lim_ipar, law, params, speed_rows)
         rate = smx / dx + smy / dy
         if rate > 0.0:
@@ -1197,7 +1216,7 @@ def advance(m, px, py, geo, work, peaks, box, par, ipar, law, params, series, mo
                                m1, px1, py1, bad_rows)
             _boundary_outflow(work, box, ny, nx, weight, flow)
             if bad == 0 and order == 2:
-                fill_ghosts(m1, px1, py1, geo, ipar, par, series, modes, time + dt)
+                fill_ghosts(m1, px1, py1, geo, ipar, par, series, modes, time + dt, box)
                 compute_fluxes(m1, px1, py1, geo, work, box, par, lim_ipar, law, params, speed_rows)
                 hold_faces(m1, px1, py1, px, py, 0.5, 0.5, geo, work, box, par, law, params, dt)
                 bad = stage_update(m, px, py, m1, px1, py1, 0.5, 0.5, dt, geo, work, box, par, law, params,

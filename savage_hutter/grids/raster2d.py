@@ -442,7 +442,8 @@ class Raster2D:
         if self.box[1] <= self.box[0] or self.box[3] <= self.box[2]:
             return math.inf
         self._ensure(0)
-        k2d.fill_ghosts(self.m, self.px, self.py, self.geo, self.ipar, self.par, self.series, self.modes, self.time)
+        k2d.fill_ghosts(self.m, self.px, self.py, self.geo, self.ipar, self.par, self.series, self.modes, self.time,
+                        self.box)
         ipar = self.ipar.copy()
         if ipar[k2d.I_ORDER] == 1:
             ipar[k2d.I_LIMITER] = 0
