@@ -65,19 +65,17 @@ Discretisation
   |V| <- root of s + dt tau_b(h, s/h) = |V~| with h |V| the tangent momentum per bed area, U scaled by
   the same factor. A flow stops exactly, never reverses, and a stopped cell stays stopped.
 - Locked faces and held material (as core/chute1d.lock_interfaces; `hold_faces`, after the step is known):
-  each cell is MOVING, STILL (dry, closed, or outside the computed box), HELD (friction holds it in this
-  stage: the stage's friction projection stops it or keeps it at rest, with the stage's own fluxes, or it
-  is at rest, nothing flows into it and its surface slope is held: `_cell_still`; a wall takes any push into
-  it) or WHOLE (held, and held as a whole by its surface slope, `_held_whole`). Between cells that do not
-  move no mass moves, and a held cell ends the stage at rest: a Coulomb cone with slopes below delta stays
-  bit-for-bit at rest. A moving cell next to thicker held material sees only its own upwind flux in a fresh
-  stage, and where HLL's diffusion would send mass against the motion and the driving, the mass flux is the
-  donor's upwind flux (`_hold_face`): without these a deposit keeps thin cells at a steady velocity with no
-  net mass flux and never comes to rest. The static face criterion (`_lock`) decides the one-sided flux
-  next to a held cell that is not held as a whole: the tangent driving acceleration across the face,
+  each cell is MOVING, STILL (at rest, P = 0 exactly, or dry, or closed) or HELD (the stage's friction
+  projection stops it, or keeps it at rest, with the stage's own fluxes: `_cell_still`; a wall takes any
+  push into it). A face is locked when neither cell moves and the tangent driving acceleration across it,
   D = -c^2 g s - K g c G^-1 grad h (grad h: face difference normal, mean of the two centred differences
   transverse), measured in the bed metric |D| = sqrt(D^T G D), does not exceed the static stress per unit
-  mass (a wall at or beside the face takes the push into it).
+  mass (a wall at or beside the face takes the push into it). No mass crosses a locked face, and a cell
+  that does not move and whose four faces are locked ends the stage at rest: a Coulomb cone with slopes
+  below delta stays bit-for-bit at rest. Where HLL's diffusion would send mass against the motion and the
+  driving, the mass flux is the donor's upwind flux, and between cells that do not move no mass moves
+  against the driving (`_hold_face`): without these a deposit keeps thin cells at a steady velocity with
+  no net mass flux and never comes to rest.
 - Symmetry: sums over the two directions are formed so that a mirrored or transposed stencil rounds the
   same way (the flux differences are added before they are subtracted, the MUSCL slopes are differences
   of the invariants, the metric adds the squared slopes first), so a symmetric state stays symmetric to
@@ -135,7 +133,7 @@ GEO_ROWS = 13
 (W_M1, W_PX1, W_PY1, W_M2, W_PX2, W_PY2, W_FXM, W_FXN, W_FXT, W_FYM, W_FYN, W_FYT, W_LX, W_LY, W_UX,
  W_UY, W_STILL) = range(17)
 WORK_ROWS = 17
-MOVING, STILL, HELD, WHOLE = 0.0, 1.0, 2.0, 3.0  # the cell flags of W_STILL (`_cell_still`)
+MOVING, STILL, HELD = 0.0, 1.0, 2.0  # the cell flags of W_STILL
 
 # peak planes
 PK_HMAX, PK_VMAX, PK_ARRIVAL = range(3)
@@ -609,73 +607,34 @@ def _stage_momentum(px_a, py_a, w_a, w_b, px_b, py_b, work, geo, j, i, ux, uy, m
 
 
 @njit(inline="always", cache=True, error_model="numpy")
-def _held_whole(m, geo, j, i, dx, dy, kk, g, law, params, h):
-    """True if friction holds the material of cell (j, i) (thickness h) as a whole: the cell's driving
-    acceleration
-
-        D = -c^2 g s - K g c G^-1 grad h      (grad h: centred differences; a closed neighbour mirrors the cell)
-
-    less any component into a closed neighbour (a wall reacts to any push into it), in the bed metric
-    |D|_G = sqrt(|D|^2 + (s.D)^2), does not exceed the static stress per unit mass tau_s(h) / h. This is the
-    1D solver's `hold` (core/chute1d.lock_interfaces) on the cell's own stencil: it uses the surface
-    gradient, not HLL's momentum fluxes, whose pressure term pushes a thin cell next to a thick one far
-    harder than the surface slope does."""
-    open_ = geo[GEO_OPEN]
-    c = geo[GEO_C, j, i]
-    s_x = geo[GEO_SX, j, i]
-    s_y = geo[GEO_SY, j, i]
-    gx = (_thick(m, geo, j, i + 1, j, i) - _thick(m, geo, j, i - 1, j, i)) / (2.0 * dx)
-    gy = (_thick(m, geo, j + 1, i, j, i) - _thick(m, geo, j - 1, i, j, i)) / (2.0 * dy)
-    c2 = c * c
-    a_xx = 1.0 - c2 * s_x * s_x
-    a_xy = -c2 * s_x * s_y
-    a_yy = 1.0 - c2 * s_y * s_y
-    kgc = kk * g * c
-    d_x = -c2 * g * s_x - kgc * (a_xx * gx + a_xy * gy)
-    d_y = -c2 * g * s_y - kgc * (a_xy * gx + a_yy * gy)
-    if (d_x > 0.0 and open_[j, i + 1] == 0.0) or (d_x < 0.0 and open_[j, i - 1] == 0.0):
-        d_x = 0.0
-    if (d_y > 0.0 and open_[j + 1, i] == 0.0) or (d_y < 0.0 and open_[j - 1, i] == 0.0):
-        d_y = 0.0
-    proj = s_x * d_x + s_y * d_y
-    limit = static_stress(law, params, h, g * c) / h
-    return d_x * d_x + d_y * d_y + proj * proj <= limit * limit
-
-
-@njit(inline="always", cache=True, error_model="numpy")
-def _cell_still(m, px, py, px_a, py_a, w_a, w_b, ux_, uy_, geo, work, j, i, inside, dt, dx, dy, kk, g, curv,
+def _cell_still(m, px, py, px_a, py_a, w_a, w_b, ux_, uy_, geo, work, j, i, inside, dt, dx, dy, g, curv,
                 curv_force, law, params, dry):
-    """How cell (j, i) stands in a stage U_out = w_a U_a + w_b (U + dt L(U)) of `stage_update`:
+    """How cell (j, i) stands in a stage U_out = w_a U_a + w_b (U + dt L(U)) of `stage_update`: STILL (1) if
+    it is closed, a film (h <= h_dry) or at rest (P = 0 exactly); HELD (2) if it moves but the stage's friction
+    projection stops it; MOVING (0) otherwise.
 
-    - STILL (1): closed, a film (h <= h_dry), or at rest outside the computed box (`inside` false: ghosts and
-      the ring around the box, whose fluxes are not computed; moving ones there count as MOVING);
-    - HELD (2): friction holds it in this stage. Either its momentum before the friction projection,
+    Held: the stage's momentum before the friction projection,
 
-          Q = w_a P_a + w_b (P - dt div F_P - dt m c g_d s),
+        Q = w_a P_a + w_b (P - dt div F_P - dt m c g_d s),
 
-      with the stage's face fluxes F_P (`compute_fluxes`), g_d = c (g + curv_force U^T H U) and the normal
-      gravity g_n of `stage_update`, less any component into a closed neighbour (a wall reacts to any push
-      into it), satisfies c |Q|_G <= w_b dt tau_b(h, |V|) (the friction projection stops it, or keeps it at
-      rest); or it is at rest, no neighbour's velocity points into it, and friction holds it as a whole
-      (`_held_whole`: the surface slope, not HLL's momentum fluxes, which push a thin cell next to a thick one
-      far harder than the slope does; the heap's rim would otherwise slump);
-    - WHOLE (3): HELD, and held as a whole (`_held_whole`);
-    - MOVING (0) otherwise.
-
-    This is the rule of the 1D solver (core/chute1d.lock_interfaces), with the stage's own momentum update:
-    without it, HLL's momentum fluxes keep cells next to a deposit, and cells pushed against a wall, at a
-    steady velocity with no net mass flux (the wall cell sees only half the surface gradient), and they never
-    lock."""
-    mm = m[j, i]
-    if mm <= 0.0 or geo[GEO_OPEN, j, i] == 0.0:
-        return STILL  # empty (outside the flow's reach the geometry may not be computed) or closed
+    with the stage's face fluxes F_P (`compute_fluxes`), g_d = c (g + curv_force U^T H U) and the normal
+    gravity g_n of `stage_update`, less any component into a closed neighbour (a wall reacts to any push into
+    it), satisfies c |Q|_G <= w_b dt tau_b(h, |V|). Outside the computed box (`inside` false: ghosts and the
+    ring around the box, whose fluxes are not computed) only rest counts. This is the rule of the 1D solver
+    (core/chute1d.lock_interfaces), with the stage's own momentum update: without it, HLL's momentum fluxes
+    keep cells next to a deposit, and cells pushed against a wall, at a steady velocity with no net mass flux
+    (the wall cell sees only half the surface gradient), and they never lock."""
+    if geo[GEO_OPEN, j, i] == 0.0:
+        return STILL
     pxc = px[j, i]
     pyc = py[j, i]
     c = geo[GEO_C, j, i]
+    mm = m[j, i]
     h = c * mm
-    at_rest = pxc == 0.0 and pyc == 0.0
-    if h <= dry or not inside:
-        return STILL if (h <= dry or at_rest) else MOVING
+    if h <= dry or (pxc == 0.0 and pyc == 0.0):
+        return STILL
+    if not inside:
+        return MOVING
     s_x = geo[GEO_SX, j, i]
     s_y = geo[GEO_SY, j, i]
     ux = ux_[j, i]
@@ -690,64 +649,43 @@ def _cell_still(m, px, py, px_a, py_a, w_a, w_b, ux_, uy_, geo, work, j, i, insi
     pu = s_x * ux + s_y * uy
     stress = basal_stress(law, params, h, math.sqrt(ux * ux + uy * uy + pu * pu), g_n)
     if c * math.sqrt(qx * qx + qy * qy + proj * proj) <= w_b * dt * stress:
-        return WHOLE if _held_whole(m, geo, j, i, dx, dy, kk, g, law, params, h) else HELD
-    if (at_rest and ux_[j, i - 1] <= 0.0 and ux_[j, i + 1] >= 0.0 and uy_[j - 1, i] <= 0.0 and uy_[j + 1, i] >= 0.0
-            and _held_whole(m, geo, j, i, dx, dy, kk, g, law, params, h)):
-        return WHOLE  # at rest, nothing flows into it, and its surface slope is held by friction
+        return HELD
     return MOVING
 
 
 @njit(inline="always", cache=True, error_model="numpy")
-def _hold_face(crit, dn, still_1, still_2, o1, o2, p1, p2, u1, u2, t1, t2, m1, m2, f, fn, ft, k_face, p_coef, chi,
-               fresh):
+def _hold_face(crit, dn, still_1, still_2, o1, o2, p1, p2, u1, u2, t1, t2, f, fn, ft, chi):
     """Lock flag and fluxes of a face where friction decides them: (lock, f_m, f_n, f_t).
 
     crit, dn: the static criterion of the face and the normal component of its driving acceleration
     (`_criterion_x` / `_criterion_y`); still_*, o*: the cells' flags of `_cell_still` and open flags; p*, u*,
-    t*, m*: their momentum normal to the face, film velocities (normal, transverse) and m; f, fn, ft: the
-    face's HLL fluxes; k_face, p_coef: its pressure coefficients (core/geometry2d.py); fresh: the stage starts
-    afresh (w_a = 0: forward Euler, Heun's first stage).
+    t*: their momentum normal to the face and film velocities (normal, transverse); f, fn, ft: the face's HLL
+    fluxes. A face is locked when the criterion holds and neither cell moves. Otherwise the mass flux is
+    decided by the driving in two cases:
 
-    - Neither cell moves: the face is locked, no mass crosses it. Mass moves only with moving material:
-      between two cells that friction keeps at rest HLL's dam-break diffusion still moves mass (sideways
-      through a deposit on a slope, where the face criterion fails under the along-face gravity although
-      both cells are held, and down its toe), and that mass feeds the toe for ever.
-    - A moving cell next to thicker held material (WHOLE, or HELD where the face criterion holds), in a fresh
-      stage: the moving side's own upwind flux, as in 1D (core/chute1d.stage_update): mass p and momentum
-      chi p u_n + its own pressure where it moves towards the held cell; its own pressure only, and no mass,
-      where it moves away. HLL's pressure term pushes a thin cell next to a thick one with half the thick
-      side's pressure over the thin cell's mass, (m_thick / m_thin) times the push of the surface slope: a
-      film that slides into a deposit hovers, drains ever more slowly and never stops (the first-order
-      deposit toe of issue 9). The held side is not pushed back: `stage_update` keeps every held cell at
-      rest. In Heun's corrector the rule is not used: there it turns the reflected shock of an impact into a
-      cliff that keeps collapsing and refilling (wall_impact_2d at order 2).
-    - Where HLL sends mass against the velocities of both cells and against the driving (u1 > 0, u2 >= 0,
+    - between two cells that do not move, across a face where the criterion fails: no mass moves against
+      the driving (HLL's dam-break diffusion would shed mass from the toe of a deposit up the slope, from
+      where it slides back down, again and again);
+    - where HLL sends mass against the velocities of both cells and against the driving (u1 > 0, u2 >= 0,
       dn > 0 and f < 0, or the mirror image): the flux is the donor's upwind flux; material that gravity and
       the surface gradient push one way, and that moves that way, does not shed mass the other way. The
       momentum fluxes change by the momentum that mass carries (chi (f_new - f) u_n, and the transverse
       momentum upwinded again).
 
-    Each change replaces the one flux of a face (mass stays conservative to round-off; the momentum of the
-    one-sided rule is not conservative, as in 1D, but the held side's is discarded), and a mass flux is only
-    cut to zero or replaced by the donor's upwind flux, which keeps h >= 0 under the CFL step."""
+    Without these, HLL's diffusion pushes mass back out of a thick, slow or resting cell as fast as its
+    moving neighbour brings it: a discrete steady state with a velocity but no net mass flux, which never
+    stops (the deposit creep of issue 9). Each change replaces the one flux of a face, so mass stays
+    conservative to round-off, and a flux is only cut to zero or replaced by the donor's upwind flux, which
+    keeps h >= 0 under the CFL step. (The 1D solver also gives the flux into material held as a whole the
+    moving side's upwind flux; here that rule stops the first-order deposits too, but it flattens the 2D
+    coupled-erosion heap by 2 degrees, so it is not used: docs/solver2d.md.)"""
     if o1 == 0.0 or o2 == 0.0:
         # a wall: its flux already reflects
-        return (0.0 if still_1 == MOVING or still_2 == MOVING else 1.0), f, fn, ft
+        return (crit if still_1 != MOVING and still_2 != MOVING else 0.0), f, fn, ft
     if still_1 != MOVING and still_2 != MOVING:
-        # neither cell moves: no mass moves between them, and held material (which ends the stage at rest)
-        # does not push a film or an empty cell beside it: that side sees its own pressure
-        if still_1 == STILL and still_2 != STILL:
-            return 1.0, f, 0.5 * k_face * m1 * m1, 2.0 * p_coef * m1 * m1
-        if still_2 == STILL and still_1 != STILL:
-            return 1.0, f, 0.5 * k_face * m2 * m2, 2.0 * p_coef * m2 * m2
-        return 1.0, f, fn, ft
-    if fresh and m1 < m2 and (still_2 == WHOLE or (still_2 == HELD and crit != 0.0)):
-        # flow into (or away from) thicker held material: the moving side's own upwind flux
-        f_new = p1 if u1 > 0.0 else 0.0
-        return 0.0, f_new, chi * f_new * u1 + 0.5 * k_face * m1 * m1, chi * f_new * t1 + 2.0 * p_coef * m1 * m1
-    if fresh and m2 < m1 and (still_1 == WHOLE or (still_1 == HELD and crit != 0.0)):
-        f_new = p2 if u2 < 0.0 else 0.0
-        return 0.0, f_new, chi * f_new * u2 + 0.5 * k_face * m2 * m2, chi * f_new * t2 + 2.0 * p_coef * m2 * m2
+        if crit == 0.0 and f * dn < 0.0:
+            return 0.0, 0.0, fn, ft  # neither moves: mass starts to move only the way the driving points
+        return crit, f, fn, ft
     if f < 0.0 and u1 > 0.0 and u2 >= 0.0 and dn > 0.0:
         f_new = p1
         u_mov = u1
@@ -798,12 +736,11 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
     fyt = work[W_FYT]
     lx = work[W_LX]
     ly = work[W_LY]
-    fresh = w_a == 0.0  # a stage that starts afresh (forward Euler, Heun's first stage)
     for j in prange(max(j0 - 1, 1), min(j1 + 1, ny - 1)):
         for i in range(max(i0 - 1, 1), min(i1 + 1, nx - 1)):
             inside = j >= j0 and j < j1 and i >= i0 and i < i1
             still[j, i] = _cell_still(m, px, py, px_a, py_a, w_a, w_b, ux, uy, geo, work, j, i, inside, dt, dx, dy,
-                                      kk, g, curv, curv_force, law, params, dry)
+                                      g, curv, curv_force, law, params, dry)
     for j in prange(j0 - 1, j1):
         if j >= j0:
             for i in range(i0 - 1, i1):
@@ -816,8 +753,7 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
                 crit, dn = _criterion_x(m, geo, j, i, dx, dy, kk, g, law, params, dry)
                 lx[j, i], fxm[j, i], fxn[j, i], fxt[j, i] = _hold_face(
                     crit, dn, s1, s2, open_[j, i], open_[j, i + 1], px[j, i], px[j, i + 1],
-                    ux[j, i], ux[j, i + 1], uy[j, i], uy[j, i + 1], m[j, i], m[j, i + 1], f, fxn[j, i], fxt[j, i],
-                    geo[GEO_FXK, j, i], geo[GEO_FXP, j, i], chi, fresh)
+                    ux[j, i], ux[j, i + 1], uy[j, i], uy[j, i + 1], f, fxn[j, i], fxt[j, i], chi)
         for i in range(i0, i1):
             s1 = still[j, i]
             s2 = still[j + 1, i]
@@ -828,8 +764,7 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
             crit, dn = _criterion_y(m, geo, j, i, dx, dy, kk, g, law, params, dry)
             ly[j, i], fym[j, i], fyn[j, i], fyt[j, i] = _hold_face(
                 crit, dn, s1, s2, open_[j, i], open_[j + 1, i], py[j, i], py[j + 1, i],
-                uy[j, i], uy[j + 1, i], ux[j, i], ux[j + 1, i], m[j, i], m[j + 1, i], f, fyn[j, i], fyt[j, i],
-                geo[GEO_FYK, j, i], geo[GEO_FYP, j, i], chi, fresh)
+                uy[j, i], uy[j + 1, i], ux[j, i], ux[j + 1, i], f, fyn[j, i], fyt[j, i], chi)
 
 
 @njit(parallel=True, cache=True, error_model="numpy")
@@ -899,11 +834,8 @@ def stage_update(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, dt, geo, work, box,
             pxb = px_b[j, i]
             pyb = py_b[j, i]
             at_rest = pxb == 0.0 and pyb == 0.0
-            flag = still[j, i]
-            if flag == HELD or flag == WHOLE or (flag == STILL and lw != 0.0 and le != 0.0 and ls != 0.0
-                                                 and ln != 0.0):
-                # held: friction keeps it at rest or stops it in this stage (`_cell_still`), or a film or a cell
-                # at rest that no mass enters
+            if still[j, i] != MOVING and lw != 0.0 and le != 0.0 and ls != 0.0 and ln != 0.0:
+                # held: at rest or stopped by this stage, and friction holds it across all four faces
                 qx = 0.0
                 qy = 0.0
                 g_n = 0.0
