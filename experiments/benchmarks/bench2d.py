@@ -569,10 +569,10 @@ def markdown_crop(res: dict, info: str, quick: bool) -> str:
               "numpy temporaries of the bed metric. Memory touched is the growth of the resident set; numpy advises "
               "transparent huge pages for large arrays, so each plane is mapped in 2 MB pieces (128 rows of a 2004-wide "
               "plane): the box and the geometry rectangle of a few hundred rows map a few 2 MB pages in each of the "
-              "36 planes. Not yet proportional: core/raster2d.fill_ghosts writes the edge ghosts of every row and column "
-              "each step, which maps the state planes m, px, py and the stage planes over their whole extent (about "
-              "30 MB each at 2000x2000, some 180 MB of the advance's first touches). Reading `cos_theta` (or calling `ensure_geometry()`) computes the geometry of the whole "
-              "grid on demand."]
+              "36 planes. core/raster2d.fill_ghosts fills only the edge ghosts within reach of the box (since e3d27dd; "
+              "before, it wrote the edge ghosts of every row and column each step, which mapped the state and stage "
+              "planes over their whole extent). Reading `cos_theta` (or calling `ensure_geometry()`) computes the "
+              "geometry of the whole grid on demand."]
     return "\n".join(lines)
 
 
