@@ -396,8 +396,9 @@ def test_sweep_check_builds_every_scene_type(kind, tmp_path, capsys):
 def _short_run(kind, tmp_path, name):
     out_nc = tmp_path / f"{name}.nc"
     config = scene_config(kind, tmp_path)
+    # a wall-clock guard only: on a cold numba cache the first 2D run compiles its kernels (minutes on 2 busy cores)
     result = cli("run", config, "--output", out_nc, "--quiet", "--set", "time.t_end=0.05", "--set", "output.plots=[]",
-                 "--set", "output.every=0.0")
+                 "--set", "output.every=0.0", timeout=900)
     assert result.returncode == 0, result.stderr
     return out_nc
 
