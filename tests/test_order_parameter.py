@@ -384,6 +384,15 @@ def test_fixed_flux_release_period_exponent_at_small_flux():
     assert slope == pytest.approx(-1.0, abs=0.1)
 
 
+def _max_amplitude_history(sim, times):
+    """max_x A of `sim` at each of `times` (advancing it)."""
+    history = np.empty(len(times))
+    for k, t in enumerate(times):
+        sim.advance(t)
+        history[k] = sim.A.max()
+    return history
+
+
 # Why the exponent test above fails (docs/order_parameter.md, "Fixed flux: the diagnosis"): T = ΔM/J0 holds
 # exactly in a periodic state, so T ∝ 1/J0 needs a J0-independent ΔM, i.e. stick-slip: a solid at rest (A = 0)
 # while it loads, then a short avalanche on the flowing branch A+. In this model a loaded layer above h_c(δ)
@@ -392,10 +401,7 @@ def _event_stats(J0, alpha, t_end):
     s = OrderParameter1D(h=3.0, A=0.0, dx=0.5, cells=200, delta0=1.2, beta=0.25, alpha=alpha, left={"flux": J0},
                          right="outflow", dt_max=0.2, delta_range=(0.5, 1.8), seed=1e-6, inlet_A=OLD_INLET)
     ts = np.arange(1.0, t_end + 1.0)
-    Am = np.empty(ts.size)
-    for i, tt in enumerate(ts):
-        s.advance(tt)
-        Am[i] = s.A.max()
+    Am = _max_amplitude_history(s, ts)
     half = ts.size // 2
     on = Am[half:] > 0.1 * Am[half:].max()
     up = np.flatnonzero(on[1:] & ~on[:-1]) + 1
@@ -523,10 +529,7 @@ def _literal_event_period(J0, L=100.0, dx=0.25):
     (second half of the run), mean of the last 4 intervals; asserts a regular sequence of real avalanches."""
     s = _literal_chute(J0, L, dx)
     ts = np.arange(1.0, 16 * 30.0 / J0 + 2000.0)
-    Am = np.empty(ts.size)
-    for i, tt in enumerate(ts):
-        s.advance(tt)
-        Am[i] = s.A.max()
+    Am = _max_amplitude_history(s, ts)
     half = ts.size // 2
     on = Am[half:] > 0.1 * Am[half:].max()
     iv = np.diff(ts[half:][np.flatnonzero(on[1:] & ~on[:-1]) + 1])[-4:]
