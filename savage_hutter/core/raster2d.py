@@ -46,8 +46,8 @@ Discretisation
 --------------
 - Finite volumes on the raster, one cell per grid node, two ghost cells per side. Per face direction a
   1D Riemann problem in (m, P_n, P_t): its (m, P_n) block is the 1D system with pressure coefficient
-  k_f = a_nn K g c_f^2 (a = G^-1 at the face, from the face-mean slope), solved by core.riemann.hll_flux
-  (the same HLL with Davis and dry-front speeds as 1D); the transverse momentum is upwinded with the mass
+  k_f = a_nn K g c_f^2 (a = G^-1 at the face, from the face-mean slope), solved with the arithmetic of
+  core.riemann.hll_flux (`_flux_select`: the same HLL with Davis and dry-front speeds as 1D); the transverse momentum is upwinded with the mass
   flux (its wave is the contact, u_n) and carries the off-diagonal pressure a_nt Pi (central).
 - The topography enters only through the cell metric (s, c, H): there is no bed offset left to
   reconstruct, so the hydrostatic reconstruction of 1D reduces to the identity. The equilibria that
@@ -101,7 +101,6 @@ from numba import njit, prange
 from .boundary1d import BC_INFLOW, BC_OUTFLOW, BC_PERIODIC, inflow_state
 from .friction_projection import project_momentum
 from .reconstruction import LIMITER_NONE, film_velocity, is_finite, limited_slope
-from .riemann import hll_flux
 from ..friction.dispatch import COULOMB, basal_stress, static_stress
 
 NG = 2
@@ -192,39 +191,6 @@ def _reconstruct_both(m_m, m_c, m_p, u_m, u_c, u_p, t_m, t_c, t_p, first, k_cell
     s_tt = 0.5 * s_t
     return (cf_p * cf_p / k_cell, u_c + 1.0 * s_u, t_c + 1.0 * s_tt,
             cf_m * cf_m / k_cell, u_c + -1.0 * s_u, t_c + -1.0 * s_tt)
-
-
-@njit(inline="always", cache=True, error_model="numpy")
-def _flux_of_states(ml, ul, tl, mr, ur, tr, m1, m2, o1, o2, k_face, p_coef, chi):
-    """Flux (mass, normal momentum, transverse momentum) and largest speed through the face between cells 1
-    and 2 from their reconstructed face states (ml, ul, tl) and (mr, ur, tr) (m, normal and transverse film
-    velocity; zeros where a cell is closed). m1, m2: the cells' own m; o1, o2: open flags; k_face, p_coef: the
-    face's pressure coefficients (core/geometry2d.py). A closed side is a reflecting wall; the transverse
-    momentum is upwinded with the mass flux and carries the off-diagonal pressure."""
-    if o1 == 0.0 and o2 == 0.0:
-        return 0.0, 0.0, 0.0, 0.0
-    if m1 <= 0.0 and m2 <= 0.0:
-        return 0.0, 0.0, 0.0, 0.0
-    wall = False
-    if o1 == 0.0:
-        ml = mr
-        ul = -ur
-        tl = tr
-        wall = True
-    elif o2 == 0.0:
-        mr = ml
-        ur = -ul
-        tr = tl
-        wall = True
-    fm, fn, speed = hll_flux(ml, ul, mr, ur, k_face, chi)
-    pressure_t = p_coef * (ml * ml + mr * mr)
-    if wall:
-        return 0.0, fn, pressure_t, speed
-    if fm >= 0.0:
-        ft = chi * fm * tl + pressure_t
-    else:
-        ft = chi * fm * tr + pressure_t
-    return fm, fn, ft, speed
 
 
 @njit(inline="always", cache=True, error_model="numpy")
@@ -357,10 +323,16 @@ def _criterion_y(m, geo, j, i, dx, dy, kk, g, law, params, dry):
 # ---------------------------------------------------------------------------------------------
 @njit(inline="always", cache=True, error_model="numpy")
 def _flux_select(ml, ul, tl, mr, ur, tr, m1, m2, o1, o2, k_face, p_coef, chi):
-    """`_flux_of_states` (with core.riemann.hll_flux) without branches: every case is evaluated and the one
-    that the branches of `_flux_of_states` take is selected, with the same arithmetic, so the result is
-    bit-for-bit that of `_flux_of_states` (values of the cases not taken, including divisions by zero, are
-    discarded). A loop over faces of this vectorises (SIMD)."""
+    """Flux (mass, normal momentum, transverse momentum) and largest speed through the face between cells 1
+    and 2 from their reconstructed face states (ml, ul, tl) and (mr, ur, tr) (m, normal and transverse film
+    velocity; zeros where a cell is closed). m1, m2: the cells' own m; o1, o2: open flags; k_face, p_coef: the
+    face's pressure coefficients (core/geometry2d.py). A closed side is a reflecting wall (the open side's state
+    mirrored); the transverse momentum is upwinded with the mass flux and carries the off-diagonal pressure.
+
+    The normal block is core.riemann.hll_flux written without branches: every case is evaluated and the one
+    hll_flux's branches take is selected, with the same arithmetic, so the result is bit-for-bit hll_flux's
+    (values of the cases not taken, including divisions by zero, are discarded). A loop over faces of this
+    vectorises (SIMD); the 1D solver keeps the branching hll_flux."""
     closed1 = o1 == 0.0
     closed2 = o2 == 0.0
     mirror2 = closed2 and not closed1
