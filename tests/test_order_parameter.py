@@ -354,34 +354,9 @@ def _regular_period(J0, t_end, **kw):
 # the bistable band (h_min(1.2) = 2.64 < 3 < h_c(1.2) = 3.51); the smallest flux of a steady flowing layer is
 # alpha A+ h_min^3 = 1.25. Chute L = 100 (200 cells).
 LECTURE = dict(cells=200, h0=3.0, delta0=1.2, beta=0.25, alpha=0.15)
-LOW_FLUX = (0.005, 0.01, 0.02, 0.05, 0.1)
-
-
-def _release_period(J0, x_probe=20.0, dx=0.5):
-    """Period of the avalanches released at the inlet: onsets of the flux alpha A h^3 at x_probe rising through
-    10 % of its largest value over the second half of the run. (Downstream the surges stop and are overrun,
-    so the outflow period is a multiple of it that depends on the chute length; see docs.)"""
-    t_end = 14.0 / J0 * 14 + 1000.0 / J0 + 2000.0
-    s = OrderParameter1D(h=LECTURE["h0"], A=0.0, dx=dx, cells=LECTURE["cells"], delta0=LECTURE["delta0"],
-                         beta=LECTURE["beta"], alpha=LECTURE["alpha"], left={"flux": J0}, right="outflow",
-                         dt_max=0.2, delta_range=(0.5, 1.8), seed=1e-6, inlet_A=OLD_INLET)
-    res = s.run(np.arange(1.0, t_end + 1.0))
-    k = int(x_probe / dx)
-    J = LECTURE["alpha"] * res.A[:, k] * res.h[:, k] ** 3
-    half = J.size // 2
-    on = J[half:] > 0.1 * J[half:].max()
-    starts = res.t[half:][1:][on[1:] & ~on[:-1]]
-    iv = np.diff(starts)[-4:]
-    assert iv.size == 4 and iv.std() < 0.03 * iv.mean()  # regular (pairs may alternate by ~1 %)
-    return iv.mean()
-
-
-@pytest.mark.xfail(strict=True, reason="release period T ~ J0^-0.72 at small flux (1610, 930, 545, 284, 187 at "
-                   "J0 = 0.005 ... 0.1; mass per avalanche 8 -> 19), not J0^-1 +- 0.1; see docs/order_parameter.md")
-def test_fixed_flux_release_period_exponent_at_small_flux():
-    periods = [_release_period(J0) for J0 in LOW_FLUX]
-    slope = np.polyfit(np.log(LOW_FLUX), np.log(periods), 1)[0]
-    assert slope == pytest.approx(-1.0, abs=0.1)
+# The release period against J0 with the old inlet at dx = 0.5 (T ~ J0^-0.72, not J0^-1: issue 6, blocked) is
+# measured by experiments/order_parameter/fixed_flux_study.py (30 s of CPU, so not here); the strict xfail
+# test_fixed_flux_period_exponent_with_the_literal_inlet below pins the unmet exponent with the default inlet.
 
 
 def _max_amplitude_history(sim, times):
