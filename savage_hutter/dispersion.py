@@ -176,13 +176,12 @@ def rows_to_dataset(rows: list[DispersionRow], cfg: dict):
 def write_table(rows: list[DispersionRow], cfg: dict, path) -> None:
     """Write the table as CSV or NetCDF (to a temporary name, then renamed into place)."""
     import os
-    import tempfile
     from pathlib import Path
 
+    from .output import temporary_beside
+
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
-    os.close(fd)
+    tmp = temporary_beside(path)
     if path.suffix == ".nc":
         rows_to_dataset(rows, cfg).to_netcdf(tmp)
     else:

@@ -80,6 +80,21 @@ VARIABLES_EXTRA = {name: VARIABLES[name] for name in ("A", "static_thickness", "
 _DOUBLE = {"volume", "kinetic_energy", "b", "arrival_time"}
 
 
+def temporary_beside(path: Path) -> Path:
+    """An empty temporary file `.NAME.XXXX.part` in the directory of `path` (created if missing), for a write
+    that is renamed into place when complete. An OSError names `path`, the file the user asked for, not the
+    temporary one."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    except OSError as exc:
+        blocker = next((p for p in path.parents if p.exists()), None)
+        reason = f"{blocker} is not a directory" if blocker is not None and not blocker.is_dir() else exc.strerror
+        raise type(exc)(exc.errno, f"cannot write there ({reason})", str(path)) from None
+    os.close(fd)
+    return Path(tmp)
+
+
 class FieldWriter:
     """Stream frames of any scene into a NetCDF4 file (see the module docstring).
 
@@ -93,10 +108,7 @@ class FieldWriter:
         import netCDF4
 
         self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".part", dir=self.path.parent)
-        os.close(fd)
-        self.tmp = Path(tmp)
+        self.tmp = temporary_beside(self.path)
         self.dtype = "f8" if precision == "double" else "f4"
         self.nc = nc = netCDF4.Dataset(self.tmp, "w", format="NETCDF4")
         nc.createDimension("time", None)

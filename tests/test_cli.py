@@ -66,6 +66,18 @@ def test_missing_files_exit_2(tmp_path):
     assert result.stderr.startswith("error: initial.file: file not found"), result.stderr
 
 
+def test_output_that_cannot_be_written_names_the_users_path(tmp_path, capsys):
+    # the error named the temporary ".dam.nc.XXXX.part" file the writer opens first
+    from savage_hutter import cli as cli_module
+
+    (tmp_path / "afile").write_text("")
+    out = tmp_path / "afile" / "sub" / "dam.nc"
+    code = cli_module.main(["run", str(write_config(tmp_path, BASE_TEXT)), "--output", str(out), "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.splitlines() == [f"error: {out}: cannot write there ({tmp_path / 'afile'} is not a directory)"]
+    assert ".part" not in err and not list(tmp_path.glob("**/*.part"))
+
+
 def test_not_toml_exits_2(tmp_path):
     path = tmp_path / "bad.toml"
     path.write_text("[domain\ncells = 3")
