@@ -108,6 +108,9 @@ NUMERICS = {
 }
 
 
+# 2D: what the momentum that mass carries into a cell of another slope keeps (core/raster2d._turn_inflow)
+SLOPE_BREAKS = ("map_velocity", "keep_speed")
+
 def _threads(v):
     import numba
 
@@ -332,8 +335,12 @@ def _validate_2d(raw: dict, cfg: Config) -> Config:
     force = model.pop("curvature_force", False) if isinstance(model, dict) else False
     if not isinstance(force, bool):
         raise ConfigError("model.curvature_force", f"got {force!r}; must be true or false")
+    slope_break = model.pop("slope_break", "keep_speed") if isinstance(model, dict) else "keep_speed"
+    if slope_break not in SLOPE_BREAKS:
+        raise ConfigError("model.slope_break", f"got {slope_break!r}; allowed: " + ", ".join(map(repr, SLOPE_BREAKS)))
     cfg["model"] = _validate_model(model)
     cfg["model"]["curvature_force"] = force
+    cfg["model"]["slope_break"] = slope_break
     if cfg["model"]["earth_pressure"] == "savage_hutter":
         raise ConfigError("model.earth_pressure", "2D takes a number K; the active/passive switch is 1D only")
     cfg["numerics"] = validate_table("numerics", raw.get("numerics", {}), NUMERICS_2D)

@@ -10,12 +10,11 @@ from savage_hutter.hard_cases import load_cases, run_case
 CASES = Path(__file__).resolve().parents[1] / "experiments" / "hard_cases" / "cases.toml"
 BASE, ENTRIES = load_cases(CASES)
 KNOWN_FAILURES = {
-    # 2D, first order: thin cells (h ~ 1e-2 m) at the upslope toe of the deposit keep a few cm/s (0.034 m/s on
-    # the runout, 0.074 m/s against the wall at the reduced size) while they drain into it. Second order comes
-    # to rest in both. The 1D rule that gives flow into material held as a whole the moving side's upwind flux
-    # stops both here too, but flattens the coupled-erosion 2D heap (tests/test_erosion_coupled.py) by 2
-    # degrees, so it is not used (docs/solver2d.md, "deposit creep"). Open in issue 9.
-    ("stop_on_runout_2d", 1): "2D first-order deposit toe keeps a few cm/s",
+    # 2D, first order: thin cells (h ~ 1e-3 m) at the upslope toe of the deposit against the wall keep a few cm/s
+    # (0.074 m/s at the reduced size) while they drain into it; HLL's pressure of the held cells beside them nearly
+    # balances their gravity. Second order comes to rest. Rules tried and why they fail: docs/solver2d.md,
+    # "deposit creep". Open in issue 9. (stop_on_runout_2d at order 1 comes to rest since the 2D slope break
+    # keeps the tangent speed, `[model] slope_break = "keep_speed"`.)
     ("wall_impact_2d", 1): "2D first-order deposit toe keeps a few cm/s",
 }
 

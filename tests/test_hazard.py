@@ -77,12 +77,13 @@ def test_alpha_angle_of_the_1d_chute_is_the_energy_line():
     assert cm_bend / expected - 1 == pytest.approx(0, abs=0.02)
 
 
-def plane_to_flat(curvature: bool = True) -> dict:
+def plane_to_flat(curvature: bool = True, slope_break: str = "keep_speed") -> dict:
     return {"scene": {"name": "plane to flat", "dimension": 2},
             "topography": {"scene": "inclined_plane", "slope_deg": THETA, "dx": 1.0, "length": 240.0, "width": 4.0,
                            "slope_length": 120.0},
             "release": {"shape": "box", "center": [25.0, 0.0], "size": [10.0, 100.0], "thickness": 1.0},
-            "friction": {"law": "coulomb", "delta_deg": DELTA}, "model": {"curvature": curvature},
+            "friction": {"law": "coulomb", "delta_deg": DELTA},
+            "model": {"curvature": curvature, "slope_break": slope_break},
             "boundary": {"west": "wall", "east": "outflow", "south": "wall", "north": "wall"},
             "time": {"t_end": 200.0, "rest_fraction": 0.0}}
 
@@ -97,7 +98,8 @@ def _cm_2d(ds) -> float:
 
 def test_alpha_angle_of_a_coulomb_run_on_a_plane_to_flat_path():
     """Must-show 4. 2D, a 30 deg plane with a sharp foot onto the flat, Coulomb 20 deg (mu = 0.364), 1 m
-    cells, run to exact rest; alpha from `hazard.runout` along the centre line.
+    cells, run to exact rest; alpha from `hazard.runout` along the centre line. This is the earlier default
+    model, `slope_break = "map_velocity"` (the default now keeps the tangent speed: the next test).
 
     Tolerance: mu <= tan(alpha) <= tan(alpha_block) with kept = cos^2(30) exp(-2 mu pi/6) = 0.51, i.e.
     tan(alpha) within +22 % of mu on this path (the slope-break and bend losses above; the front runs out
@@ -105,7 +107,7 @@ def test_alpha_angle_of_a_coulomb_run_on_a_plane_to_flat_path():
     block estimate 0.444 to +0.8 %. Without the curvature term (kept = cos^2 = 0.75, block 0.401): the
     centre of mass +1.0 % from the block, the front tan(alpha) = 1.065 mu."""
     line = np.array([[0.0, 0.0], [240.0, 0.0]])
-    ds = savage_hutter.run(plane_to_flat())
+    ds = savage_hutter.run(plane_to_flat(slope_break="map_velocity"))
     assert ds.attrs["status"] == "ok" and ds.attrs["stopped_at_rest"] == 1
     result = hazard.runout(ds, line, threshold=0.01)
     kept = math.cos(math.radians(THETA)) ** 2 * math.exp(-2 * MU * math.radians(THETA))
@@ -119,13 +121,55 @@ def test_alpha_angle_of_a_coulomb_run_on_a_plane_to_flat_path():
     assert result.top_xy[0] == 20.0 and result.z_top == pytest.approx(100.0 * math.tan(math.radians(THETA)))
     assert result.z_end == 0.0 and result.runout_length == pytest.approx(result.end_xy[0] - 20.0)
     assert not result.beyond_path
-    flat = savage_hutter.run(plane_to_flat(curvature=False))
+    flat = savage_hutter.run(plane_to_flat(curvature=False, slope_break="map_velocity"))
     cm_flat = _cm_2d(flat)
     block_flat = block_tan_alpha(THETA, MU, math.cos(math.radians(THETA)) ** 2)
     front_flat = hazard.runout(flat, line, threshold=0.01).tan_alpha
     print(f"2D without curvature: front {front_flat / MU:.4f} mu; centre of mass {cm_flat:.4f}, block {block_flat:.4f}")
     assert cm_flat / block_flat - 1 == pytest.approx(0, abs=0.02)
     assert MU < front_flat < block_flat
+
+
+def test_keep_speed_removes_the_2d_slope_break_loss():
+    """`[model] slope_break = "keep_speed"` (the default): the momentum that mass carries into a cell of another slope keeps its
+    bed-tangent speed. On the plane-to-flat path above the centre of mass then follows the block that loses
+    only the bend's friction (kept = exp(-2 mu pi/6), as the 1D curved chute: 0.4148 there, block 0.4123), not
+    the cos^2(theta) of the default model. Measured: centre of mass 0.4129 (+0.15 %), front tan(alpha) =
+    1.087 mu (default 1.175 mu). Without the curvature term the centre of mass follows tan(alpha) = mu, as in
+    1D."""
+    line = np.array([[0.0, 0.0], [240.0, 0.0]])
+    ds = savage_hutter.run(plane_to_flat(slope_break="keep_speed"))
+    assert ds.attrs["status"] == "ok" and ds.attrs["stopped_at_rest"] == 1
+    cm = _cm_2d(ds)
+    block = block_tan_alpha(THETA, MU, math.exp(-2 * MU * math.radians(THETA)))
+    front = hazard.runout(ds, line, threshold=0.01).tan_alpha
+    print(f"2D keep_speed: centre of mass {cm:.4f}, block {block:.4f} ({cm / block - 1:+.4f}); front {front / MU:.4f} mu")
+    assert cm / block - 1 == pytest.approx(0, abs=0.01)
+    assert MU < front < 1.12 * MU
+    flat = savage_hutter.run(plane_to_flat(curvature=False, slope_break="keep_speed"))
+    cm_flat = _cm_2d(flat)
+    print(f"2D keep_speed, no curvature: centre of mass {cm_flat / MU:.4f} mu")
+    assert cm_flat / MU - 1 == pytest.approx(0, abs=0.02)
+    volume = ds["volume"].values
+    assert abs(volume[-1] - volume[0]) <= 1e-12 * volume[0]
+
+
+def test_keep_speed_changes_nothing_on_a_plane():
+    # the correction is zero between cells whose slopes agree to 1e-12: a dam break on a plane (whose cell
+    # slopes, from the rounded z, differ by 1e-14) is bit for bit the "map_velocity" model's
+    from savage_hutter.grids.raster2d import Raster2D
+
+    x = np.arange(80) * 1.0
+    X, Y = np.meshgrid(x, x[:30])
+    z = -math.tan(math.radians(THETA)) * (X * math.cos(0.5) + Y * math.sin(0.5))
+    h = np.where((X - 20) ** 2 + (Y - 15) ** 2 < 36, 1.0, 0.0)
+    runs = [Raster2D.from_arrays(z, 1.0, thickness=h, order=2, slope_break=mode,
+                                 boundary={e: "outflow" for e in ("west", "east", "south", "north")})
+            for mode in ("map_velocity", "keep_speed")]
+    for run in runs:
+        assert run.advance(3.0) == 0
+    assert np.array_equal(runs[0].thickness, runs[1].thickness) and np.array_equal(runs[0].speed, runs[1].speed)
+    assert runs[0].speed.max() > 5.0
 
 
 def synthetic_run(h_max, b=None, h0=None, dx=1.0):

@@ -124,3 +124,11 @@ def test_config_keys_by_dimension():
     cfg = load_config(scene(material={"density": 2000.0}, time={"rest_fraction": 0.001}))
     assert cfg["material"]["density"] == 2000.0 and cfg["time"]["rest_fraction"] == 0.001
     assert load_config(scene())["output"]["arrival_threshold"] == 0.01
+    assert load_config(scene())["model"]["slope_break"] == "keep_speed"
+    assert load_config(scene(model={"slope_break": "map_velocity"}))["model"]["slope_break"] == "map_velocity"
+    with pytest.raises(ConfigError) as err:
+        load_config(scene(model={"slope_break": "rotate"}))
+    assert err.value.key == "model.slope_break" and "'map_velocity', 'keep_speed'" in err.value.message
+    with pytest.raises(ConfigError) as err:
+        load_config({**{k: v for k, v in one_d.items() if k != "material"}, "model": {"slope_break": "keep_speed"}})
+    assert err.value.key == "model.slope_break"  # 2D only

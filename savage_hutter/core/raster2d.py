@@ -129,9 +129,10 @@ GEO_ROWS = 13
 
 # work planes (W_UX, W_UY: the film velocities of the state whose fluxes were computed last)
 # W_STILL: MOVING, STILL or HELD per cell (`_cell_still`), for the locks of `hold_faces` and `stage_update`)
+# W_TX, W_TY: the momentum the slope break adds to a cell in a stage, over w_b (`hold_faces`, par[P_TURN] = 1)
 (W_M1, W_PX1, W_PY1, W_M2, W_PX2, W_PY2, W_FXM, W_FXN, W_FXT, W_FYM, W_FYN, W_FYT, W_LX, W_LY, W_UX,
- W_UY, W_STILL) = range(17)
-WORK_ROWS = 17
+ W_UY, W_STILL, W_TX, W_TY) = range(19)
+WORK_ROWS = 19
 MOVING, STILL, HELD = 0.0, 1.0, 2.0  # the cell flags of W_STILL
 
 # peak planes
@@ -139,8 +140,10 @@ PK_HMAX, PK_VMAX, PK_ARRIVAL = range(3)
 PEAK_ROWS = 3
 
 # float parameters
-(P_DX, P_DY, P_CFL, P_DRY, P_LEVEL, P_CHI, P_K, P_G, P_CURV, P_ARRIVE, P_REST) = range(11)
-PAR_ROWS = 11
+# P_TURN: 1 keeps the bed-tangent speed of the momentum that mass carries into a cell of another slope
+# (`_turn_inflow`), 0 keeps its map-view velocity
+(P_DX, P_DY, P_CFL, P_DRY, P_LEVEL, P_CHI, P_K, P_G, P_CURV, P_ARRIVE, P_REST, P_TURN) = range(12)
+PAR_ROWS = 12
 
 # integer parameters
 # (I_FULL_BOX: 1 computes the whole interior every step instead of the wet bounding box, for tests)
@@ -579,6 +582,31 @@ def _stage_momentum(px_a, py_a, w_a, w_b, px_b, py_b, work, geo, j, i, ux, uy, m
 
 
 @njit(inline="always", cache=True, error_model="numpy")
+def _turn_inflow(f, ux, uy, sx_d, sy_d, sx, sy):
+    """Extra map-view momentum flux (x, y) that keeps the bed-tangent speed of the momentum f U carried by a
+    mass flux f (into the cell; zero for f <= 0) from a donor of slope s_d into a cell of slope s: the carried U, of
+    tangent speed |U|_{G_d} (|U|_G^2 = |U|^2 + (s.U)^2) in the donor, arrives with the same tangent speed,
+    U gamma with gamma = |U|_{G_d} / |U|_G, so the extra flux is f (gamma - 1) U. The map-view direction
+    is kept. Carried unchanged (`slope_break = "map_velocity"`), U loses the fraction 1 - cos^2(theta) of
+    its kinetic energy when it leaves a plane at theta for the flat, and gains the inverse going onto a
+    steeper slope; physically the bed turns the velocity (the constraint force does no work) and only
+    friction, raised by the centripetal U^T H U, takes energy at a bend. This is the discrete counterpart of
+    the curvature term in the constraint force (curvature mode 2), applied where the slope change is seen,
+    at the face a mass crosses, instead of through the cell Hessian, which on rough DEMs does not match the
+    slope change of a transit (mode 2 injects energy there). Zero between cells whose slopes agree to 1e-12
+    (a plane, whose cell slopes differ by rounding: gamma - 1 would be below the round-off of the update)."""
+    if f <= 0.0 or abs(sx_d - sx) + abs(sy_d - sy) <= 1e-12 * (1.0 + abs(sx) + abs(sy)):
+        return 0.0, 0.0
+    pd = sx_d * ux + sy_d * uy
+    pc = sx * ux + sy * uy
+    base = ux * ux + uy * uy
+    if pd == pc or base == 0.0:
+        return 0.0, 0.0
+    gamma = math.sqrt((base + pd * pd) / (base + pc * pc))
+    return f * (gamma - 1.0) * ux, f * (gamma - 1.0) * uy
+
+
+@njit(inline="always", cache=True, error_model="numpy")
 def _cell_still(m, px, py, px_a, py_a, w_a, w_b, ux_, uy_, geo, work, j, i, inside, dt, dx, dy, g, curv,
                 curv_force, law, params, dry):
     """How cell (j, i) stands in a stage U_out = w_a U_a + w_b (U + dt L(U)) of `stage_update`: STILL (1) if
@@ -685,7 +713,9 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
     Runs after `compute_fluxes` of the same state (uses its film velocities and edits its fluxes): the still
     flags of the cells of the box plus one (`_cell_still`, in work[W_STILL]), then per face the lock flag in
     work[W_LX] / work[W_LY] and the fluxes of `_hold_face`. The criterion is evaluated only at faces with a
-    still cell, so a flow that moves everywhere pays one test per cell."""
+    still cell, so a flow that moves everywhere pays one test per cell. With par[P_TURN] = 1, last, the
+    slope-break momentum of each cell from the final mass fluxes (`_turn_inflow`, in work[W_TX] / work[W_TY],
+    over w_b), which `stage_update` adds before the friction projection."""
     ny, nx = m.shape
     j0, j1, i0, i1 = box[0], box[1], box[2], box[3]
     dx = par[P_DX]
@@ -737,6 +767,31 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
             ly[j, i], fym[j, i], fyn[j, i], fyt[j, i] = _hold_face(
                 crit, dn, s1, s2, open_[j, i], open_[j + 1, i], py[j, i], py[j + 1, i],
                 uy[j, i], uy[j + 1, i], ux[j, i], ux[j + 1, i], f, fyn[j, i], fyt[j, i], chi)
+    if par[P_TURN] != 0.0:
+        # the slope break (`_turn_inflow`) from the stage's final mass fluxes, for `stage_update`; the pairs of
+        # faces are summed first, so that a mirrored or transposed stencil rounds alike
+        rx = dt / dx
+        ry = dt / dy
+        sx = geo[GEO_SX]
+        sy = geo[GEO_SY]
+        turn_x = work[W_TX]
+        turn_y = work[W_TY]
+        for j in prange(j0, j1):
+            for i in range(i0, i1):
+                if open_[j, i] == 0.0:
+                    continue
+                f_w = 0.0 if lx[j, i - 1] != 0.0 else fxm[j, i - 1]
+                f_e = 0.0 if lx[j, i] != 0.0 else fxm[j, i]
+                f_s = 0.0 if ly[j - 1, i] != 0.0 else fym[j - 1, i]
+                f_n = 0.0 if ly[j, i] != 0.0 else fym[j, i]
+                s_x = sx[j, i]
+                s_y = sy[j, i]
+                wx, wy = _turn_inflow(f_w, ux[j, i - 1], uy[j, i - 1], sx[j, i - 1], sy[j, i - 1], s_x, s_y)
+                ex, ey = _turn_inflow(-f_e, ux[j, i + 1], uy[j, i + 1], sx[j, i + 1], sy[j, i + 1], s_x, s_y)
+                tsx, tsy = _turn_inflow(f_s, ux[j - 1, i], uy[j - 1, i], sx[j - 1, i], sy[j - 1, i], s_x, s_y)
+                tnx, tny = _turn_inflow(-f_n, ux[j + 1, i], uy[j + 1, i], sx[j + 1, i], sy[j + 1, i], s_x, s_y)
+                turn_x[j, i] = chi * (rx * (wx + ex) + ry * (tsx + tnx))
+                turn_y[j, i] = chi * (rx * (wy + ey) + ry * (tsy + tny))
 
 
 @njit(parallel=True, cache=True, error_model="numpy")
@@ -755,6 +810,7 @@ def stage_update(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, dt, geo, work, box,
     curv = 1.0 if par[P_CURV] >= 1.0 else 0.0
     curv_force = 1.0 if par[P_CURV] >= 2.0 else 0.0
     kg = par[P_K] * g
+    turn = par[P_TURN] != 0.0
     rx = dt / dx
     ry = dt / dy
     tau = w_b * dt
@@ -814,6 +870,9 @@ def stage_update(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, dt, geo, work, box,
             else:
                 qx, qy, g_n = _stage_momentum(px_a, py_a, w_a, w_b, px_b, py_b, work, geo, j, i, uxb[j, i],
                                               uyb[j, i], m_src, rx, ry, dt, g, curv, curv_force)
+                if turn:
+                    qx += w_b * work[W_TX, j, i]
+                    qy += w_b * work[W_TY, j, i]
             # tangent momentum per unit bed area: c m |V| with |V|^2 = |U|^2 + (s.U)^2
             proj = s_x * qx + s_y * qy
             q_mag = math.sqrt(qx * qx + qy * qy + proj * proj)

@@ -143,7 +143,7 @@ class Raster2D:
     def from_arrays(cls, z, dx, dy=None, thickness=None, velocity_x=None, velocity_y=None, closed=None,
                     boundary=None, friction_law=None, order=2, limiter="minmod", cfl=0.45, dry_thickness=1e-8,
                     source_thickness="updated", shape_factor=1.0, earth_pressure=1.0, curvature=True,
-                    curvature_force=False,
+                    curvature_force=False, slope_break="keep_speed",
                     density=1600.0, arrival_threshold=0.01, rest_fraction=-1.0, x0=0.0, y0=0.0,
                     gravity=k2d.G, threads=None, full_box=False, lazy_geometry=True,
                     _fill_uncomputed=None) -> "Raster2D":
@@ -156,7 +156,10 @@ class Raster2D:
         threads of the parallel kernels (None: numba's default, NUMBA_NUM_THREADS); full_box: compute the
         whole grid every step instead of the wet bounding box plus a halo (same results, for tests);
         lazy_geometry: compute the bed geometry only where the flow can reach so far (the default; False
-        computes it over the whole grid at once, same results). _fill_uncomputed: for tests, the value of the
+        computes it over the whole grid at once, same results); slope_break: "keep_speed" (the default) keeps the
+        bed-tangent speed of the momentum that inflowing mass carries into a cell of another slope,
+        "map_velocity" carries its map-view velocity unchanged, the earlier default (core/raster2d._turn_inflow).
+        _fill_uncomputed: for tests, the value of the
         geometry planes that were never computed (None: the zero pages of np.zeros).
 
         The bed z is copied (unless it is a read-only float array without closed or non-finite cells, which
@@ -201,6 +204,9 @@ class Raster2D:
         par[k2d.P_CURV] = (2.0 if curvature_force else 1.0) if curvature else 0.0
         par[k2d.P_ARRIVE] = arrival_threshold
         par[k2d.P_REST] = rest_fraction
+        if slope_break not in ("map_velocity", "keep_speed"):
+            raise ValueError(f"slope_break: got {slope_break!r}; allowed: 'map_velocity', 'keep_speed'")
+        par[k2d.P_TURN] = 1.0 if slope_break == "keep_speed" else 0.0
         ipar = np.zeros(k2d.INT_ROWS, dtype=np.int64)
         ipar[k2d.I_ORDER] = int(order)
         ipar[k2d.I_LIMITER] = LIMITERS[limiter] if isinstance(limiter, str) else int(limiter)
@@ -528,7 +534,7 @@ def scene_from_config(cfg, threads=None):
         order=num["order"], limiter=num["limiter"], cfl=num["cfl"], dry_thickness=num["dry_thickness"],
         source_thickness=num["source_thickness"], shape_factor=model["shape_factor"],
         earth_pressure=float(model["earth_pressure"]), curvature=model["curvature"],
-        curvature_force=model.get("curvature_force", False),
+        curvature_force=model.get("curvature_force", False), slope_break=model.get("slope_break", "keep_speed"),
         density=cfg["material"]["density"], arrival_threshold=cfg["output"]["arrival_threshold"],
         rest_fraction=cfg["time"]["rest_fraction"], boundary=cfg["boundary"],
         threads=threads if threads is not None else (num.get("threads") or None))

@@ -370,7 +370,8 @@ class Coupled2D:
                    order=num["order"], limiter=num["limiter"], cfl=num["cfl"], dry_thickness=num["dry_thickness"],
                    source_thickness=num["source_thickness"], shape_factor=model["shape_factor"],
                    earth_pressure=float(model["earth_pressure"]), curvature=model["curvature"],
-                   curvature_force=model.get("curvature_force", False), density=cfg["material"]["density"],
+                   curvature_force=model.get("curvature_force", False),
+                   slope_break=model.get("slope_break", "keep_speed"), density=cfg["material"]["density"],
                    arrival_threshold=cfg["output"]["arrival_threshold"], boundary=cfg["boundary"],
                    threads=num.get("threads") or None)
         scene.terrain = terrain  # the DEM's CRS, for the output's grid_mapping
