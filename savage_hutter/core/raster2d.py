@@ -61,7 +61,9 @@ Discretisation
   friction, as physics.md section 2 prescribes, and the constraint force is -c^2 g s; mode 2 also puts
   it into the constraint force -c N s, which keeps |V| through slope changes in the continuum but
   injects energy on rough DEMs, where the cell Hessian does not match the slope change a cell transit
-  sees: avaKot then blows up), then the implicit friction projection on the tangent speed (core.friction_projection):
+  sees: avaKot then blows up), the slope break (par[P_TURN], the default: the momentum a mass flux carries
+  into a cell of another slope keeps its bed-tangent speed, `_turn_inflow`), then the implicit friction
+  projection on the tangent speed (core.friction_projection):
   |V| <- root of s + dt tau_b(h, s/h) = |V~| with h |V| the tangent momentum per bed area, U scaled by
   the same factor. A flow stops exactly, never reverses, and a stopped cell stays stopped.
 - Locked faces and held material (as core/chute1d.lock_interfaces; `hold_faces`, after the step is known):
