@@ -132,9 +132,11 @@ GEO_ROWS = 13
 # work planes (W_UX, W_UY: the film velocities of the state whose fluxes were computed last)
 # W_STILL: MOVING, STILL or HELD per cell (`_cell_still`), for the locks of `hold_faces` and `stage_update`)
 # W_TX, W_TY: the momentum the slope break adds to a cell in a stage, over w_b (`hold_faces`, par[P_TURN] = 1)
+# W_PLANAR: 1 where the four neighbours of a cell share its slope to 1e-12 (no slope break), 2 where they do not,
+# 0 not known yet (`hold_faces` fills it the first time it meets the cell; the bed does not change)
 (W_M1, W_PX1, W_PY1, W_M2, W_PX2, W_PY2, W_FXM, W_FXN, W_FXT, W_FYM, W_FYN, W_FYT, W_LX, W_LY, W_UX,
- W_UY, W_STILL, W_TX, W_TY) = range(19)
-WORK_ROWS = 19
+ W_UY, W_STILL, W_TX, W_TY, W_PLANAR) = range(20)
+WORK_ROWS = 20
 MOVING, STILL, HELD = 0.0, 1.0, 2.0  # the cell flags of W_STILL
 
 # peak planes
@@ -584,6 +586,12 @@ def _stage_momentum(px_a, py_a, w_a, w_b, px_b, py_b, work, geo, j, i, ux, uy, m
 
 
 @njit(inline="always", cache=True, error_model="numpy")
+def _same_slope(sx_d, sy_d, sx, sy):
+    """True where two cells' slopes agree to 1e-12 (a plane's cell slopes differ by the rounding of z)."""
+    return abs(sx_d - sx) + abs(sy_d - sy) <= 1e-12 * (1.0 + abs(sx) + abs(sy))
+
+
+@njit(inline="always", cache=True, error_model="numpy")
 def _turn_inflow(f, ux, uy, sx_d, sy_d, sx, sy):
     """Extra map-view momentum flux (x, y) that keeps the bed-tangent speed of the momentum f U carried by a
     mass flux f (into the cell; zero for f <= 0) from a donor of slope s_d into a cell of slope s: the carried U, of
@@ -597,7 +605,7 @@ def _turn_inflow(f, ux, uy, sx_d, sy_d, sx, sy):
     at the face a mass crosses, instead of through the cell Hessian, which on rough DEMs does not match the
     slope change of a transit (mode 2 injects energy there). Zero between cells whose slopes agree to 1e-12
     (a plane, whose cell slopes differ by rounding: gamma - 1 would be below the round-off of the update)."""
-    if f <= 0.0 or abs(sx_d - sx) + abs(sy_d - sy) <= 1e-12 * (1.0 + abs(sx) + abs(sy)):
+    if f <= 0.0 or _same_slope(sx_d, sy_d, sx, sy):
         return 0.0, 0.0
     pd = sx_d * ux + sy_d * uy
     pc = sx * ux + sy * uy
@@ -778,10 +786,24 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
         sy = geo[GEO_SY]
         turn_x = work[W_TX]
         turn_y = work[W_TY]
+        planar = work[W_PLANAR]
         for j in prange(j0, j1):
             for i in range(i0, i1):
                 if open_[j, i] == 0.0:
                     continue
+                flag = planar[j, i]
+                if flag == 0.0:
+                    # first visit: does any neighbour's slope differ? (all four are inside the geometry's halo)
+                    s_x = sx[j, i]
+                    s_y = sy[j, i]
+                    same = (_same_slope(sx[j, i - 1], sy[j, i - 1], s_x, s_y)
+                            and _same_slope(sx[j, i + 1], sy[j, i + 1], s_x, s_y)
+                            and _same_slope(sx[j - 1, i], sy[j - 1, i], s_x, s_y)
+                            and _same_slope(sx[j + 1, i], sy[j + 1, i], s_x, s_y))
+                    flag = 1.0 if same else 2.0
+                    planar[j, i] = flag
+                if flag == 1.0:
+                    continue  # no slope break here (`stage_update` reads the flag)
                 f_w = 0.0 if lx[j, i - 1] != 0.0 else fxm[j, i - 1]
                 f_e = 0.0 if lx[j, i] != 0.0 else fxm[j, i]
                 f_s = 0.0 if ly[j - 1, i] != 0.0 else fym[j - 1, i]
@@ -872,7 +894,7 @@ def stage_update(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, dt, geo, work, box,
             else:
                 qx, qy, g_n = _stage_momentum(px_a, py_a, w_a, w_b, px_b, py_b, work, geo, j, i, uxb[j, i],
                                               uyb[j, i], m_src, rx, ry, dt, g, curv, curv_force)
-                if turn:
+                if turn and work[W_PLANAR, j, i] != 1.0:
                     qx += w_b * work[W_TX, j, i]
                     qy += w_b * work[W_TY, j, i]
             # tangent momentum per unit bed area: c m |V| with |V|^2 = |U|^2 + (s.U)^2
