@@ -33,7 +33,7 @@ class SavageHutterFlow(Component):
         Bulk density (kg/m^3) for the peak pressure rho |V|^2.
     **options
         Further keywords of Raster2D.from_arrays (shape_factor, earth_pressure, curvature,
-        dry_thickness, source_thickness, arrival_threshold).
+        curvature_force, slope_break, dry_thickness, source_thickness, arrival_threshold).
 
     Examples
     --------
