@@ -108,9 +108,6 @@ NUMERICS = {
 }
 
 
-# 2D: what the momentum that mass carries into a cell of another slope keeps (core/raster2d._turn_inflow)
-SLOPE_BREAKS = ("map_velocity", "keep_speed")
-
 def _threads(v):
     import numba
 
@@ -335,6 +332,8 @@ def _validate_2d(raw: dict, cfg: Config) -> Config:
     force = model.pop("curvature_force", False) if isinstance(model, dict) else False
     if not isinstance(force, bool):
         raise ConfigError("model.curvature_force", f"got {force!r}; must be true or false")
+    from .core.raster2d import SLOPE_BREAKS
+
     slope_break = model.pop("slope_break", "keep_speed") if isinstance(model, dict) else "keep_speed"
     if slope_break not in SLOPE_BREAKS:
         raise ConfigError("model.slope_break", f"got {slope_break!r}; allowed: " + ", ".join(map(repr, SLOPE_BREAKS)))

@@ -103,6 +103,7 @@ from numba import njit, prange
 from .boundary1d import BC_INFLOW, BC_OUTFLOW, BC_PERIODIC, inflow_state
 from .friction_projection import project_momentum
 from .reconstruction import LIMITER_NONE, film_velocity, is_finite, limited_slope
+from .riemann import hll_wave_speeds
 from ..friction.dispatch import COULOMB, basal_stress, static_stress
 
 NG = 2
@@ -148,6 +149,7 @@ PEAK_ROWS = 3
 # (`_turn_inflow`), 0 keeps its map-view velocity
 (P_DX, P_DY, P_CFL, P_DRY, P_LEVEL, P_CHI, P_K, P_G, P_CURV, P_ARRIVE, P_REST, P_TURN) = range(12)
 PAR_ROWS = 12
+SLOPE_BREAKS = ("map_velocity", "keep_speed")  # the names of par[P_TURN] = 0, 1 (`[model] slope_break`)
 
 # integer parameters
 # (I_FULL_BOX: 1 computes the whole interior every step instead of the wet bounding box, for tests)
@@ -351,19 +353,7 @@ def _flux_select(ml, ul, tl, mr, ur, tr, m1, m2, o1, o2, k_face, p_coef, chi):
     tr_ = tl if mirror2 else tr
     zero = (closed1 and closed2) or (m1 <= 0.0 and m2 <= 0.0)
     # hll_flux(ml_, ul_, mr_, ur_, k_face, chi)
-    a_left = math.sqrt(max(chi * (chi - 1.0) * ul_ * ul_ + k_face * ml_, 0.0))
-    a_right = math.sqrt(max(chi * (chi - 1.0) * ur_ * ur_ + k_face * mr_, 0.0))
-    left_dry = ml_ <= 0.0
-    right_dry = mr_ <= 0.0
-    if left_dry:
-        s_left = chi * ur_ - 2.0 * a_right
-        s_right = chi * ur_ + a_right
-    elif right_dry:
-        s_left = chi * ul_ - a_left
-        s_right = chi * ul_ + 2.0 * a_left
-    else:
-        s_left = min(chi * ul_ - a_left, chi * ur_ - a_right)
-        s_right = max(chi * ul_ + a_left, chi * ur_ + a_right)
+    s_left, s_right = hll_wave_speeds(ml_, ul_, mr_, ur_, k_face, chi)
     q_left = ml_ * ul_
     q_right = mr_ * ur_
     f_left = chi * q_left * ul_ + 0.5 * k_face * ml_ * ml_
@@ -374,7 +364,7 @@ def _flux_select(ml, ul, tl, mr, ur, tr, m1, m2, o1, o2, k_face, p_coef, chi):
     fn_star = (s_right * f_left - s_left * f_right + s_left * s_right * (q_right - q_left)) * inv
     fm = q_left if s_left >= 0.0 else (q_right if s_right <= 0.0 else fm_star)
     fn = f_left if s_left >= 0.0 else (f_right if s_right <= 0.0 else fn_star)
-    if left_dry and right_dry:
+    if ml_ <= 0.0 and mr_ <= 0.0:
         fm = 0.0
         fn = 0.0
         speed = 0.0
@@ -592,6 +582,14 @@ def _same_slope(sx_d, sy_d, sx, sy):
 
 
 @njit(inline="always", cache=True, error_model="numpy")
+def _cell_mass_fluxes(lx, ly, fxm, fym, j, i):
+    """The mass fluxes (west, east, south, north) through the four faces of cell (j, i) in this stage: the
+    face fluxes of `hold_faces`, zero across a locked face."""
+    return (0.0 if lx[j, i - 1] != 0.0 else fxm[j, i - 1], 0.0 if lx[j, i] != 0.0 else fxm[j, i],
+            0.0 if ly[j - 1, i] != 0.0 else fym[j - 1, i], 0.0 if ly[j, i] != 0.0 else fym[j, i])
+
+
+@njit(inline="always", cache=True, error_model="numpy")
 def _turn_inflow(f, ux, uy, sx_d, sy_d, sx, sy):
     """Extra map-view momentum flux (x, y) that keeps the bed-tangent speed of the momentum f U carried by a
     mass flux f (into the cell; zero for f <= 0) from a donor of slope s_d into a cell of slope s: the carried U, of
@@ -804,10 +802,7 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
                     planar[j, i] = flag
                 if flag == 1.0:
                     continue  # no slope break here (`stage_update` reads the flag)
-                f_w = 0.0 if lx[j, i - 1] != 0.0 else fxm[j, i - 1]
-                f_e = 0.0 if lx[j, i] != 0.0 else fxm[j, i]
-                f_s = 0.0 if ly[j - 1, i] != 0.0 else fym[j - 1, i]
-                f_n = 0.0 if ly[j, i] != 0.0 else fym[j, i]
+                f_w, f_e, f_s, f_n = _cell_mass_fluxes(lx, ly, fxm, fym, j, i)
                 s_x = sx[j, i]
                 s_y = sy[j, i]
                 wx, wy = _turn_inflow(f_w, ux[j, i - 1], uy[j, i - 1], sx[j, i - 1], sy[j, i - 1], s_x, s_y)
@@ -857,14 +852,7 @@ def stage_update(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, dt, geo, work, box,
                 px_out[j, i] = 0.0
                 py_out[j, i] = 0.0
                 continue
-            lw = lx[j, i - 1]
-            le = lx[j, i]
-            ls = ly[j - 1, i]
-            ln = ly[j, i]
-            f_w = 0.0 if lw != 0.0 else fxm[j, i - 1]
-            f_e = 0.0 if le != 0.0 else fxm[j, i]
-            f_s = 0.0 if ls != 0.0 else fym[j - 1, i]
-            f_n = 0.0 if ln != 0.0 else fym[j, i]
+            f_w, f_e, f_s, f_n = _cell_mass_fluxes(lx, ly, fxm, fym, j, i)
             mb = m_b[j, i]
             if mb == 0.0 and m_a[j, i] == 0.0 and f_w == 0.0 and f_e == 0.0 and f_s == 0.0 and f_n == 0.0:
                 # an empty cell that stays empty (the general path below gives the same: m = 0, and the
@@ -886,7 +874,8 @@ def stage_update(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, dt, geo, work, box,
             pxb = px_b[j, i]
             pyb = py_b[j, i]
             at_rest = pxb == 0.0 and pyb == 0.0
-            if still[j, i] != MOVING and lw != 0.0 and le != 0.0 and ls != 0.0 and ln != 0.0:
+            if (still[j, i] != MOVING and lx[j, i - 1] != 0.0 and lx[j, i] != 0.0 and ly[j - 1, i] != 0.0
+                    and ly[j, i] != 0.0):
                 # held: at rest or stopped by this stage, and friction holds it across all four faces
                 qx = 0.0
                 qy = 0.0

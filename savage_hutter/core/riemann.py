@@ -21,6 +21,19 @@ from numba import njit
 
 
 @njit(inline="always", cache=True, error_model="numpy")
+def hll_wave_speeds(h_left, u_left, h_right, u_right, pressure_coef, chi):
+    """(s_left, s_right): the Davis estimates of HLL's slowest and fastest waves, or the exact dry-front speeds
+    u -+ 2a where one side is dry (h <= 0); a = sqrt(chi (chi - 1) u^2 + k h) (module docstring)."""
+    a_left = math.sqrt(max(chi * (chi - 1.0) * u_left * u_left + pressure_coef * h_left, 0.0))
+    a_right = math.sqrt(max(chi * (chi - 1.0) * u_right * u_right + pressure_coef * h_right, 0.0))
+    if h_left <= 0.0:
+        return chi * u_right - 2.0 * a_right, chi * u_right + a_right
+    if h_right <= 0.0:
+        return chi * u_left - a_left, chi * u_left + 2.0 * a_left
+    return min(chi * u_left - a_left, chi * u_right - a_right), max(chi * u_left + a_left, chi * u_right + a_right)
+
+
+@njit(inline="always", cache=True, error_model="numpy")
 def hll_flux(h_left, u_left, h_right, u_right, pressure_coef, shape_factor):
     """HLL flux of (h, h u) between two states.
 
@@ -32,17 +45,7 @@ def hll_flux(h_left, u_left, h_right, u_right, pressure_coef, shape_factor):
     if h_left <= 0.0 and h_right <= 0.0:
         return 0.0, 0.0, 0.0
     chi = shape_factor
-    a_left = math.sqrt(max(chi * (chi - 1.0) * u_left * u_left + pressure_coef * h_left, 0.0))
-    a_right = math.sqrt(max(chi * (chi - 1.0) * u_right * u_right + pressure_coef * h_right, 0.0))
-    if h_left <= 0.0:
-        s_left = chi * u_right - 2.0 * a_right
-        s_right = chi * u_right + a_right
-    elif h_right <= 0.0:
-        s_left = chi * u_left - a_left
-        s_right = chi * u_left + 2.0 * a_left
-    else:
-        s_left = min(chi * u_left - a_left, chi * u_right - a_right)
-        s_right = max(chi * u_left + a_left, chi * u_right + a_right)
+    s_left, s_right = hll_wave_speeds(h_left, u_left, h_right, u_right, pressure_coef, chi)
     q_left = h_left * u_left
     q_right = h_right * u_right
     f_left = chi * q_left * u_left + 0.5 * pressure_coef * h_left * h_left

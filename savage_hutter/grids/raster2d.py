@@ -204,9 +204,9 @@ class Raster2D:
         par[k2d.P_CURV] = (2.0 if curvature_force else 1.0) if curvature else 0.0
         par[k2d.P_ARRIVE] = arrival_threshold
         par[k2d.P_REST] = rest_fraction
-        if slope_break not in ("map_velocity", "keep_speed"):
-            raise ValueError(f"slope_break: got {slope_break!r}; allowed: 'map_velocity', 'keep_speed'")
-        par[k2d.P_TURN] = 1.0 if slope_break == "keep_speed" else 0.0
+        if slope_break not in k2d.SLOPE_BREAKS:
+            raise ValueError(f"slope_break: got {slope_break!r}; allowed: " + ", ".join(map(repr, k2d.SLOPE_BREAKS)))
+        par[k2d.P_TURN] = float(k2d.SLOPE_BREAKS.index(slope_break))
         ipar = np.zeros(k2d.INT_ROWS, dtype=np.int64)
         ipar[k2d.I_ORDER] = int(order)
         ipar[k2d.I_LIMITER] = LIMITERS[limiter] if isinstance(limiter, str) else int(limiter)
