@@ -469,8 +469,11 @@ def _client(scheduler: str | None, workers: int, threads: int):
         return client, None
     env = {"NUMBA_NUM_THREADS": str(threads), "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
            "OPENBLAS_NUM_THREADS": "1"}
+    # the workers' own log lines go to our stderr: at ERROR level, a heartbeat that races the cluster's shutdown
+    # ("Failed to communicate with scheduler during heartbeat") broke the CLI's one-line error; member failures
+    # reach us through their futures (sweep_log.jsonl), so only CRITICAL passes
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                           silence_logs=logging.ERROR, env=env)
+                           silence_logs=logging.CRITICAL, env=env)
     return Client(cluster), cluster
 
 
