@@ -458,82 +458,96 @@ def compute_fluxes(m, px, py, geo, work, box, par, ipar, law, params, speed_rows
     # thread count, and neither do the results.
     rows = j1 - (j0 - 1)
     nb = max(1, rows // ROW_BLOCK)
+    # the row buffers span the columns the faces of the box read, o..i1 (buffer index = column - o), so that a
+    # small box on a wide grid does not allocate and clear full-width rows; the face rows are passed as views
+    # of the same columns
+    o = i0 - 1
+    width = i1 + 1 - o
+    nbuf = 1 if first_order else width
     for b in prange(nb):
         ja = j0 - 1 + (rows * b) // nb
         jb = j0 - 1 + (rows * (b + 1)) // nb
-        speed = np.zeros(nx)
+        speed = np.zeros(width)
         # second order: +y face values of the current row (b*), -y and +y face values of the next row (q*, n*),
         # and the +x / -x face values of a row (e*, w*)
-        bm = np.zeros(nx)
-        bu = np.zeros(nx)
-        bt = np.zeros(nx)
-        qm = np.zeros(nx)
-        qu = np.zeros(nx)
-        qt = np.zeros(nx)
-        nm = np.zeros(nx)
-        nu = np.zeros(nx)
-        nt = np.zeros(nx)
-        em = np.zeros(nx)
-        eu = np.zeros(nx)
-        et = np.zeros(nx)
-        wm = np.zeros(nx)
-        wu = np.zeros(nx)
-        wt = np.zeros(nx)
+        bm = np.zeros(nbuf)
+        bu = np.zeros(nbuf)
+        bt = np.zeros(nbuf)
+        qm = np.zeros(nbuf)
+        qu = np.zeros(nbuf)
+        qt = np.zeros(nbuf)
+        nm = np.zeros(nbuf)
+        nu = np.zeros(nbuf)
+        nt = np.zeros(nbuf)
+        em = np.zeros(nbuf)
+        eu = np.zeros(nbuf)
+        et = np.zeros(nbuf)
+        wm = np.zeros(nbuf)
+        wu = np.zeros(nbuf)
+        wt = np.zeros(nbuf)
         if not first_order:
             r = ja
             for i in range(i0, i1):
                 if open_[r, i] != 0.0:
-                    bm[i], bu[i], bt[i], _, _, _ = _reconstruct_both(
+                    bm[i - o], bu[i - o], bt[i - o], _, _, _ = _reconstruct_both(
                         m[r - 1, i], m[r, i], m[r + 1, i], uy[r - 1, i], uy[r, i], uy[r + 1, i],
                         ux[r - 1, i], ux[r, i], ux[r + 1, i], open_[r - 1, i] == 0.0 or open_[r + 1, i] == 0.0,
                         ky[r, i], limiter, dry)
+        cols = slice(o, o + width)
         for j in range(ja, jb):
             if j >= j0:
                 # x-faces of row j: faces i0-1..i1-1, between cells i and i + 1
+                mj = m[j, cols]
+                oj = open_[j, cols]
                 if first_order:
-                    _flux_row(m[j], ux[j], uy[j], m[j], ux[j], uy[j], m[j], m[j], open_[j], open_[j], fxk[j],
-                              fxp[j], fxm[j], fxn[j], fxt[j], speed, i0 - 1, i1, 1, chi)
+                    _flux_row(mj, ux[j, cols], uy[j, cols], mj, ux[j, cols], uy[j, cols], mj, mj, oj, oj,
+                              fxk[j, cols], fxp[j, cols], fxm[j, cols], fxn[j, cols], fxt[j, cols], speed, 0, i1 - o,
+                              1, chi)
                 else:
                     # each cell is reconstructed once, for both of its x-faces: e* its +x face value (the left
                     # state of its east face), w* its -x face value (the right state of its west face)
                     for c in range(i0 - 1, i1 + 1):
+                        k = c - o
                         if open_[j, c] != 0.0:
-                            em[c], eu[c], et[c], wm[c], wu[c], wt[c] = _reconstruct_both(
+                            em[k], eu[k], et[k], wm[k], wu[k], wt[k] = _reconstruct_both(
                                 m[j, c - 1], m[j, c], m[j, c + 1], ux[j, c - 1], ux[j, c], ux[j, c + 1],
                                 uy[j, c - 1], uy[j, c], uy[j, c + 1],
                                 open_[j, c - 1] == 0.0 or open_[j, c + 1] == 0.0, kx[j, c], limiter, dry)
                         else:
-                            em[c] = eu[c] = et[c] = wm[c] = wu[c] = wt[c] = 0.0
-                    _flux_row(em, eu, et, wm, wu, wt, m[j], m[j], open_[j], open_[j], fxk[j], fxp[j], fxm[j],
-                              fxn[j], fxt[j], speed, i0 - 1, i1, 1, chi)
+                            em[k] = eu[k] = et[k] = wm[k] = wu[k] = wt[k] = 0.0
+                    _flux_row(em, eu, et, wm, wu, wt, mj, mj, oj, oj, fxk[j, cols], fxp[j, cols], fxm[j, cols],
+                              fxn[j, cols], fxt[j, cols], speed, 0, i1 - o, 1, chi)
                 smax = 0.0
-                for i in range(i0 - 1, i1):
-                    smax = max(smax, speed[i])
+                for k in range(0, i1 - o):
+                    smax = max(smax, speed[k])
                 speed_rows[0, j] = smax
 
             # y-faces between rows j and j+1: columns i0..i1-1
             r = j + 1
             if first_order:
-                _flux_row(m[j], uy[j], ux[j], m[r], uy[r], ux[r], m[j], m[r], open_[j], open_[r], fyk[j], fyp[j],
-                          fym[j], fyn[j], fyt[j], speed, i0, i1, 0, chi)
+                _flux_row(m[j, cols], uy[j, cols], ux[j, cols], m[r, cols], uy[r, cols], ux[r, cols], m[j, cols],
+                          m[r, cols], open_[j, cols], open_[r, cols], fyk[j, cols], fyp[j, cols], fym[j, cols],
+                          fyn[j, cols], fyt[j, cols], speed, i0 - o, i1 - o, 0, chi)
             else:
                 for i in range(i0, i1):
+                    k = i - o
                     if open_[r, i] != 0.0:
-                        nm[i], nu[i], nt[i], qm[i], qu[i], qt[i] = _reconstruct_both(
+                        nm[k], nu[k], nt[k], qm[k], qu[k], qt[k] = _reconstruct_both(
                             m[r - 1, i], m[r, i], m[r + 1, i], uy[r - 1, i], uy[r, i], uy[r + 1, i],
                             ux[r - 1, i], ux[r, i], ux[r + 1, i], open_[r - 1, i] == 0.0 or open_[r + 1, i] == 0.0,
                             ky[r, i], limiter, dry)
                     else:
-                        nm[i] = nu[i] = nt[i] = qm[i] = qu[i] = qt[i] = 0.0
-                _flux_row(bm, bu, bt, qm, qu, qt, m[j], m[r], open_[j], open_[r], fyk[j], fyp[j], fym[j], fyn[j],
-                          fyt[j], speed, i0, i1, 0, chi)
-                for i in range(i0, i1):
-                    bm[i] = nm[i]
-                    bu[i] = nu[i]
-                    bt[i] = nt[i]
+                        nm[k] = nu[k] = nt[k] = qm[k] = qu[k] = qt[k] = 0.0
+                _flux_row(bm, bu, bt, qm, qu, qt, m[j, cols], m[r, cols], open_[j, cols], open_[r, cols],
+                          fyk[j, cols], fyp[j, cols], fym[j, cols], fyn[j, cols], fyt[j, cols], speed, i0 - o,
+                          i1 - o, 0, chi)
+                for k in range(i0 - o, i1 - o):
+                    bm[k] = nm[k]
+                    bu[k] = nu[k]
+                    bt[k] = nt[k]
             smax = 0.0
-            for i in range(i0, i1):
-                smax = max(smax, speed[i])
+            for k in range(i0 - o, i1 - o):
+                smax = max(smax, speed[k])
             speed_rows[1, j + 1] = smax
     sx_max = 0.0
     sy_max = 0.0
