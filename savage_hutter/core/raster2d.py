@@ -495,14 +495,16 @@ def compute_fluxes(m, px, py, geo, work, box, par, ipar, law, params, speed_rows
                         ky[r, i], limiter, dry)
         cols = slice(o, o + width)
         for j in range(ja, jb):
+            r = j + 1
+            mj = m[j, cols]
+            oj = open_[j, cols]
+            uxj = ux[j, cols]
+            uyj = uy[j, cols]
             if j >= j0:
                 # x-faces of row j: faces i0-1..i1-1, between cells i and i + 1
-                mj = m[j, cols]
-                oj = open_[j, cols]
                 if first_order:
-                    _flux_row(mj, ux[j, cols], uy[j, cols], mj, ux[j, cols], uy[j, cols], mj, mj, oj, oj,
-                              fxk[j, cols], fxp[j, cols], fxm[j, cols], fxn[j, cols], fxt[j, cols], speed, 0, i1 - o,
-                              1, chi)
+                    _flux_row(mj, uxj, uyj, mj, uxj, uyj, mj, mj, oj, oj, fxk[j, cols], fxp[j, cols], fxm[j, cols],
+                              fxn[j, cols], fxt[j, cols], speed, 0, i1 - o, 1, chi)
                 else:
                     # each cell is reconstructed once, for both of its x-faces: e* its +x face value (the left
                     # state of its east face), w* its -x face value (the right state of its west face)
@@ -523,11 +525,11 @@ def compute_fluxes(m, px, py, geo, work, box, par, ipar, law, params, speed_rows
                 speed_rows[0, j] = smax
 
             # y-faces between rows j and j+1: columns i0..i1-1
-            r = j + 1
+            mr = m[r, cols]
+            orr = open_[r, cols]
             if first_order:
-                _flux_row(m[j, cols], uy[j, cols], ux[j, cols], m[r, cols], uy[r, cols], ux[r, cols], m[j, cols],
-                          m[r, cols], open_[j, cols], open_[r, cols], fyk[j, cols], fyp[j, cols], fym[j, cols],
-                          fyn[j, cols], fyt[j, cols], speed, i0 - o, i1 - o, 0, chi)
+                _flux_row(mj, uyj, uxj, mr, uy[r, cols], ux[r, cols], mj, mr, oj, orr, fyk[j, cols], fyp[j, cols],
+                          fym[j, cols], fyn[j, cols], fyt[j, cols], speed, i0 - o, i1 - o, 0, chi)
             else:
                 for i in range(i0, i1):
                     k = i - o
@@ -538,9 +540,8 @@ def compute_fluxes(m, px, py, geo, work, box, par, ipar, law, params, speed_rows
                             ky[r, i], limiter, dry)
                     else:
                         nm[k] = nu[k] = nt[k] = qm[k] = qu[k] = qt[k] = 0.0
-                _flux_row(bm, bu, bt, qm, qu, qt, m[j, cols], m[r, cols], open_[j, cols], open_[r, cols],
-                          fyk[j, cols], fyp[j, cols], fym[j, cols], fyn[j, cols], fyt[j, cols], speed, i0 - o,
-                          i1 - o, 0, chi)
+                _flux_row(bm, bu, bt, qm, qu, qt, mj, mr, oj, orr, fyk[j, cols], fyp[j, cols], fym[j, cols],
+                          fyn[j, cols], fyt[j, cols], speed, i0 - o, i1 - o, 0, chi)
                 for k in range(i0 - o, i1 - o):
                     bm[k] = nm[k]
                     bu[k] = nu[k]
@@ -803,11 +804,11 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
             for i in range(i0, i1):
                 if open_[j, i] == 0.0:
                     continue
+                s_x = sx[j, i]
+                s_y = sy[j, i]
                 flag = planar[j, i]
                 if flag == 0.0:
                     # first visit: does any neighbour's slope differ? (all four are inside the geometry's halo)
-                    s_x = sx[j, i]
-                    s_y = sy[j, i]
                     same = (_same_slope(sx[j, i - 1], sy[j, i - 1], s_x, s_y)
                             and _same_slope(sx[j, i + 1], sy[j, i + 1], s_x, s_y)
                             and _same_slope(sx[j - 1, i], sy[j - 1, i], s_x, s_y)
@@ -817,8 +818,6 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
                 if flag == 1.0:
                     continue  # no slope break here (`stage_update` reads the flag)
                 f_w, f_e, f_s, f_n = _cell_mass_fluxes(lx, ly, fxm, fym, j, i)
-                s_x = sx[j, i]
-                s_y = sy[j, i]
                 wx, wy = _turn_inflow(f_w, ux[j, i - 1], uy[j, i - 1], sx[j, i - 1], sy[j, i - 1], s_x, s_y)
                 ex, ey = _turn_inflow(-f_e, ux[j, i + 1], uy[j, i + 1], sx[j, i + 1], sy[j, i + 1], s_x, s_y)
                 tsx, tsy = _turn_inflow(f_s, ux[j - 1, i], uy[j - 1, i], sx[j - 1, i], sy[j - 1, i], s_x, s_y)

@@ -519,6 +519,21 @@ def check_threads(threads):
     return int(threads)
 
 
+def raster_options(cfg) -> dict:
+    """The keyword arguments of `Raster2D.from_arrays` / `from_grid` that a validated dimension = 2 config
+    sets: the friction law, [model], [numerics] (threads: 0 or absent means numba's default), [material]
+    density, [output] arrival_threshold and the boundaries. Shared by `scene_from_config` and the 2D erosion
+    scene (models/erosion_coupled.Coupled2D.from_config)."""
+    num, model = cfg["numerics"], cfg["model"]
+    return dict(friction_law=friction.build(cfg["friction"]), order=num["order"], limiter=num["limiter"],
+                cfl=num["cfl"], dry_thickness=num["dry_thickness"], source_thickness=num["source_thickness"],
+                shape_factor=model["shape_factor"], earth_pressure=float(model["earth_pressure"]),
+                curvature=model["curvature"], curvature_force=model.get("curvature_force", False),
+                slope_break=model.get("slope_break", "keep_speed"), density=cfg["material"]["density"],
+                arrival_threshold=cfg["output"]["arrival_threshold"], boundary=cfg["boundary"],
+                threads=num.get("threads") or None)
+
+
 def scene_from_config(cfg, threads=None):
     """(Raster2D, Terrain) of a validated dimension = 2 config: the DEM or synthetic scene of [topography]
     and the bed-normal release of [release] (topography package), the friction law, model, numerics,
@@ -528,14 +543,9 @@ def scene_from_config(cfg, threads=None):
 
     terrain = topography.terrain_from_table(cfg["topography"], cfg.base_dir)
     thickness = topography.release_from_table(cfg["release"], terrain, cfg.base_dir)
-    num, model = cfg["numerics"], cfg["model"]
-    run = Raster2D.from_grid(
-        terrain.grid, thickness=np.asarray(thickness, dtype=float), friction_law=friction.build(cfg["friction"]),
-        order=num["order"], limiter=num["limiter"], cfl=num["cfl"], dry_thickness=num["dry_thickness"],
-        source_thickness=num["source_thickness"], shape_factor=model["shape_factor"],
-        earth_pressure=float(model["earth_pressure"]), curvature=model["curvature"],
-        curvature_force=model.get("curvature_force", False), slope_break=model.get("slope_break", "keep_speed"),
-        density=cfg["material"]["density"], arrival_threshold=cfg["output"]["arrival_threshold"],
-        rest_fraction=cfg["time"]["rest_fraction"], boundary=cfg["boundary"],
-        threads=threads if threads is not None else (num.get("threads") or None))
+    options = raster_options(cfg)
+    if threads is not None:
+        options["threads"] = threads
+    run = Raster2D.from_grid(terrain.grid, thickness=np.asarray(thickness, dtype=float),
+                             rest_fraction=cfg["time"]["rest_fraction"], **options)
     return run, terrain

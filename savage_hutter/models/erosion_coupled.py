@@ -342,7 +342,7 @@ class Coupled2D:
         import topography
         from landlab import NodeStatus
 
-        from .. import friction
+        from ..grids.raster2d import raster_options
 
         ero = validate_erosion(cfg["erosion"])
         if ero.get("erodible_x"):
@@ -361,19 +361,11 @@ class Coupled2D:
                             float).reshape(shape)
         else:
             s0 = float(thick)
-        num, model = cfg["numerics"], cfg["model"]
-        law = exchange_law_from_config(ero, r_min_default=num["dry_thickness"])
+        law = exchange_law_from_config(ero, r_min_default=cfg["numerics"]["dry_thickness"])
         scene = cls(z, s0, law, thickness=np.asarray(thickness, float).reshape(shape), source=ero.get("source") or None,
                    rebuild_every=ero.get("rebuild_every", 10),
                    dx=float(grid.dx), dy=float(grid.dy), closed=closed, x0=float(grid.x_of_node[0]),
-                   y0=float(grid.y_of_node[0]), friction_law=friction.build(cfg["friction"]),
-                   order=num["order"], limiter=num["limiter"], cfl=num["cfl"], dry_thickness=num["dry_thickness"],
-                   source_thickness=num["source_thickness"], shape_factor=model["shape_factor"],
-                   earth_pressure=float(model["earth_pressure"]), curvature=model["curvature"],
-                   curvature_force=model.get("curvature_force", False),
-                   slope_break=model.get("slope_break", "keep_speed"), density=cfg["material"]["density"],
-                   arrival_threshold=cfg["output"]["arrival_threshold"], boundary=cfg["boundary"],
-                   threads=num.get("threads") or None)
+                   y0=float(grid.y_of_node[0]), **raster_options(cfg))
         scene.terrain = terrain  # the DEM's CRS, for the output's grid_mapping
         return scene
 
