@@ -27,9 +27,10 @@ from numba import njit
 from ..friction.dispatch import basal_stress, static_stress
 
 
-@njit(inline="always", cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def project_momentum(law, params, q_tilde, tau, h_force, h_state, g_normal, was_at_rest):
-    """Momentum after the implicit friction step (see module docstring)."""
+    """Momentum after the implicit friction step (see module docstring). Not inlined: one compiled root finder
+    serves every call site (the 2D kernel calls it only for laws other than Coulomb)."""
     if q_tilde == 0.0:
         return 0.0
     if h_force <= 0.0:

@@ -233,7 +233,7 @@ def _face_coefficients(o1, o2, sn1, st1, sn2, st2, kg):
     return a_nn * kg * cf * cf, a_nt * 0.25 * kg * cf * cf
 
 
-@njit(inline="always", cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _lock(h1, h2, gradn, gradt, o1, o2, wall_tp, wall_tm, sn1, st1, sn2, st2, k, g, law, params, dry):
     """(1.0 if friction holds the resting material on both sides of a face (see module docstring), else 0.0;
     the normal component of the driving acceleration D).
@@ -297,7 +297,7 @@ def _thick(m, geo, j, i, jc, ic):
     return geo[GEO_C, jc, ic] * m[jc, ic]
 
 
-@njit(inline="always", cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _criterion_x(m, geo, j, i, dx, dy, kk, g, law, params, dry):
     """(1.0 if the static criterion of `_lock` holds at x-face (j, i), else 0.0; the normal driving)."""
     open_ = geo[GEO_OPEN]
@@ -321,7 +321,7 @@ def _criterion_x(m, geo, j, i, dx, dy, kk, g, law, params, dry):
                  geo[GEO_SX, j, i + 1], geo[GEO_SY, j, i + 1], kk, g, law, params, dry)
 
 
-@njit(inline="always", cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _criterion_y(m, geo, j, i, dx, dy, kk, g, law, params, dry):
     """(1.0 if the static criterion of `_lock` holds at y-face (j, i), else 0.0; the normal driving)."""
     open_ = geo[GEO_OPEN]
@@ -343,6 +343,30 @@ def _criterion_y(m, geo, j, i, dx, dy, kk, g, law, params, dry):
     return _lock(h1, h2, gradn, gradt, open_[j, i], open_[j + 1, i], wall_tp, wall_tm, geo[GEO_SY, j, i],
                  geo[GEO_SX, j, i],
                  geo[GEO_SY, j + 1, i], geo[GEO_SX, j + 1, i], kk, g, law, params, dry)
+
+
+@njit(cache=True, error_model="numpy")
+def _face_criterion(m, geo, j, i, y_face, dx, dy, kk, g, law, params, dry):
+    """`_criterion_y` at y-face (j, i) if y_face, else `_criterion_x` at x-face (j, i): one compiled function for
+    every call site (it runs only at faces next to material that does not move)."""
+    if y_face:
+        return _criterion_y(m, geo, j, i, dx, dy, kk, g, law, params, dry)
+    return _criterion_x(m, geo, j, i, dx, dy, kk, g, law, params, dry)
+
+
+@njit(cache=True, error_model="numpy")
+def _reconstruct_cell(m, ux, uy, geo, j, i, y_dir, limiter, dry):
+    """`_reconstruct_both` of cell (j, i) along y if y_dir, else along x, from its own neighbours, as in
+    `compute_fluxes` (for the step faces of `hold_faces`; one compiled function for every call site)."""
+    if y_dir:
+        return _reconstruct_both(m[j - 1, i], m[j, i], m[j + 1, i], uy[j - 1, i], uy[j, i], uy[j + 1, i],
+                                 ux[j - 1, i], ux[j, i], ux[j + 1, i],
+                                 geo[GEO_OPEN, j - 1, i] == 0.0 or geo[GEO_OPEN, j + 1, i] == 0.0, geo[GEO_KY, j, i],
+                                 limiter, dry)
+    return _reconstruct_both(m[j, i - 1], m[j, i], m[j, i + 1], ux[j, i - 1], ux[j, i], ux[j, i + 1],
+                             uy[j, i - 1], uy[j, i], uy[j, i + 1],
+                             geo[GEO_OPEN, j, i - 1] == 0.0 or geo[GEO_OPEN, j, i + 1] == 0.0, geo[GEO_KX, j, i],
+                             limiter, dry)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -428,6 +452,23 @@ def _film_row(m, p, q, up, uq, a, b, dry):
         uq[i] = vq if mm > 0.0 else 0.0
 
 
+@njit(cache=True, error_model="numpy")
+def _reconstruct_row(m_m, m_c, m_p, u_m, u_c, u_p, t_m, t_c, t_p, o_m, o_c, o_p, k_c, a, b, limiter, dry,
+                     plus_m, plus_u, plus_t, minus_m, minus_u, minus_t):
+    """`_reconstruct_both` of the cells a..b-1 of a row: cell k has the state (m, u_n, u_t)_c[k], its -n and +n
+    neighbours (.)_m[k] and (.)_p[k], open flags o_*[k] and invariant coefficient k_c[k]; its +n face value
+    goes to plus_*[k] and its -n face value to minus_*[k] (zeros where the cell is closed). Along x the views
+    are one row shifted by a column, along y three rows. A function of its own, called by `compute_fluxes`
+    for both directions: one compiled copy of the reconstruction instead of one per call site."""
+    for k in range(a, b):
+        if o_c[k] != 0.0:
+            plus_m[k], plus_u[k], plus_t[k], minus_m[k], minus_u[k], minus_t[k] = _reconstruct_both(
+                m_m[k], m_c[k], m_p[k], u_m[k], u_c[k], u_p[k], t_m[k], t_c[k], t_p[k],
+                o_m[k] == 0.0 or o_p[k] == 0.0, k_c[k], limiter, dry)
+        else:
+            plus_m[k] = plus_u[k] = plus_t[k] = minus_m[k] = minus_u[k] = minus_t[k] = 0.0
+
+
 @njit(parallel=True, cache=True, error_model="numpy")
 def compute_fluxes(m, px, py, geo, work, box, par, ipar, law, params, speed_rows):
     """Face fluxes of the state (m, px, py) on the box; returns (S_x max, S_y max).
@@ -501,15 +542,15 @@ def compute_fluxes(m, px, py, geo, work, box, par, ipar, law, params, speed_rows
         wm = np.zeros(nbuf)
         wu = np.zeros(nbuf)
         wt = np.zeros(nbuf)
+        cols = slice(o, o + width)
+        west = slice(o - 1, o - 1 + width)  # the same columns shifted by one (the -x / +x neighbours)
+        east = slice(o + 1, o + 1 + width)
         if not first_order:
             r = ja
-            for i in range(i0, i1):
-                if open_[r, i] != 0.0:
-                    bm[i - o], bu[i - o], bt[i - o], _, _, _ = _reconstruct_both(
-                        m[r - 1, i], m[r, i], m[r + 1, i], uy[r - 1, i], uy[r, i], uy[r + 1, i],
-                        ux[r - 1, i], ux[r, i], ux[r + 1, i], open_[r - 1, i] == 0.0 or open_[r + 1, i] == 0.0,
-                        ky[r, i], limiter, dry)
-        cols = slice(o, o + width)
+            _reconstruct_row(m[r - 1, cols], m[r, cols], m[r + 1, cols], uy[r - 1, cols], uy[r, cols],
+                             uy[r + 1, cols], ux[r - 1, cols], ux[r, cols], ux[r + 1, cols], open_[r - 1, cols],
+                             open_[r, cols], open_[r + 1, cols], ky[r, cols], i0 - o, i1 - o, limiter, dry,
+                             bm, bu, bt, nm, nu, nt)
         for j in range(ja, jb):
             r = j + 1
             mj = m[j, cols]
@@ -524,15 +565,9 @@ def compute_fluxes(m, px, py, geo, work, box, par, ipar, law, params, speed_rows
                 else:
                     # each cell is reconstructed once, for both of its x-faces: e* its +x face value (the left
                     # state of its east face), w* its -x face value (the right state of its west face)
-                    for c in range(i0 - 1, i1 + 1):
-                        k = c - o
-                        if open_[j, c] != 0.0:
-                            em[k], eu[k], et[k], wm[k], wu[k], wt[k] = _reconstruct_both(
-                                m[j, c - 1], m[j, c], m[j, c + 1], ux[j, c - 1], ux[j, c], ux[j, c + 1],
-                                uy[j, c - 1], uy[j, c], uy[j, c + 1],
-                                open_[j, c - 1] == 0.0 or open_[j, c + 1] == 0.0, kx[j, c], limiter, dry)
-                        else:
-                            em[k] = eu[k] = et[k] = wm[k] = wu[k] = wt[k] = 0.0
+                    _reconstruct_row(m[j, west], mj, m[j, east], ux[j, west], uxj, ux[j, east], uy[j, west], uyj,
+                                     uy[j, east], open_[j, west], oj, open_[j, east], kx[j, cols], 0, i1 + 1 - o,
+                                     limiter, dry, em, eu, et, wm, wu, wt)
                     _flux_row(em, eu, et, wm, wu, wt, mj, mj, oj, oj, fxk[j, cols], fxp[j, cols], fxm[j, cols],
                               fxn[j, cols], fxt[j, cols], speed, 0, i1 - o, 1, chi)
                 smax = 0.0
@@ -547,15 +582,9 @@ def compute_fluxes(m, px, py, geo, work, box, par, ipar, law, params, speed_rows
                 _flux_row(mj, uyj, uxj, mr, uy[r, cols], ux[r, cols], mj, mr, oj, orr, fyk[j, cols], fyp[j, cols],
                           fym[j, cols], fyn[j, cols], fyt[j, cols], speed, i0 - o, i1 - o, 0, chi)
             else:
-                for i in range(i0, i1):
-                    k = i - o
-                    if open_[r, i] != 0.0:
-                        nm[k], nu[k], nt[k], qm[k], qu[k], qt[k] = _reconstruct_both(
-                            m[r - 1, i], m[r, i], m[r + 1, i], uy[r - 1, i], uy[r, i], uy[r + 1, i],
-                            ux[r - 1, i], ux[r, i], ux[r + 1, i], open_[r - 1, i] == 0.0 or open_[r + 1, i] == 0.0,
-                            ky[r, i], limiter, dry)
-                    else:
-                        nm[k] = nu[k] = nt[k] = qm[k] = qu[k] = qt[k] = 0.0
+                _reconstruct_row(mj, mr, m[r + 1, cols], uyj, uy[r, cols], uy[r + 1, cols], uxj, ux[r, cols],
+                                 ux[r + 1, cols], oj, orr, open_[r + 1, cols], ky[r, cols], i0 - o, i1 - o, limiter,
+                                 dry, nm, nu, nt, qm, qu, qt)
                 _flux_row(bm, bu, bt, qm, qu, qt, mj, mr, oj, orr, fyk[j, cols], fyp[j, cols], fym[j, cols],
                           fyn[j, cols], fyt[j, cols], speed, i0 - o, i1 - o, 0, chi)
                 for k in range(i0 - o, i1 - o):
@@ -694,24 +723,12 @@ def _step_face(m, px, py, ux, uy, geo, jr, ir, ja, ia, dx, dy, kk, g, law, param
     u_in = (ux[ja, ia] if x_face else uy[ja, ia]) * (1.0 if a_left else -1.0)
     if u_in > 0.0 and u_in * u_in > 2.0 * k_face * (m_r - m_a):
         return False, 0.0, 0.0, 0.0
-    if x_face:
-        crit, dn = _criterion_x(m, geo, jf, if_, dx, dy, kk, g, law, params, dry)
-    else:
-        crit, dn = _criterion_y(m, geo, jf, if_, dx, dy, kk, g, law, params, dry)
+    crit, dn = _face_criterion(m, geo, jf, if_, not x_face, dx, dy, kk, g, law, params, dry)
     if crit == 0.0 and (dn < 0.0 if a_left else dn > 0.0):
         return False, 0.0, 0.0, 0.0
-    if x_face:
-        p_coef = geo[GEO_FXP, jf, if_]
-        em, eu, et, wm, wu, wt = _reconstruct_both(
-            m[ja, ia - 1], m_a, m[ja, ia + 1], ux[ja, ia - 1], ux[ja, ia], ux[ja, ia + 1],
-            uy[ja, ia - 1], uy[ja, ia], uy[ja, ia + 1],
-            geo[GEO_OPEN, ja, ia - 1] == 0.0 or geo[GEO_OPEN, ja, ia + 1] == 0.0, geo[GEO_KX, ja, ia], limiter, dry)
-    else:
-        p_coef = geo[GEO_FYP, jf, if_]
-        em, eu, et, wm, wu, wt = _reconstruct_both(
-            m[ja - 1, ia], m_a, m[ja + 1, ia], uy[ja - 1, ia], uy[ja, ia], uy[ja + 1, ia],
-            ux[ja - 1, ia], ux[ja, ia], ux[ja + 1, ia],
-            geo[GEO_OPEN, ja - 1, ia] == 0.0 or geo[GEO_OPEN, ja + 1, ia] == 0.0, geo[GEO_KY, ja, ia], limiter, dry)
+    p_coef = geo[GEO_FXP, jf, if_] if x_face else geo[GEO_FYP, jf, if_]
+    em, eu, et, wm, wu, wt = _reconstruct_cell(m, ux, uy, geo, ja, ia, not x_face, limiter, dry)
+    # A's +n face value if A is on the left, its -n face value if on the right; the other side is the wall
     if a_left:
         fm, fn, ft, _ = _flux_select(em, eu, et, 0.0, 0.0, 0.0, em, 0.0, 1.0, 0.0, k_face, p_coef, chi)
     else:
@@ -840,7 +857,7 @@ def _cell_still(m, px, py, px_a, py_a, w_a, w_b, ux_, uy_, geo, work, j, i, insi
     return MOVING
 
 
-@njit(inline="always", cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _hold_face(crit, dn, still_1, still_2, o1, o2, p1, p2, u1, u2, t1, t2, f, fn, ft, chi):
     """Lock flag and fluxes of a face where friction decides them: (lock, f_m, f_n, f_t).
 
@@ -891,6 +908,34 @@ def _hold_face(crit, dn, still_1, still_2, o1, o2, p1, p2, u1, u2, t1, t2, f, fn
 def _against(f, u1, u2):
     """True where the mass flux f runs against the normal velocities of both cells (see `_hold_face`)."""
     return (f < 0.0 and u1 > 0.0 and u2 >= 0.0) or (f > 0.0 and u2 < 0.0 and u1 <= 0.0)
+
+
+@njit(cache=True, error_model="numpy")
+def _planar_flag(sx, sy, j, i):
+    """W_PLANAR of cell (j, i): 1.0 if its four neighbours share its slope (`_same_slope`), else 2.0 (all four are
+    inside the geometry's halo)."""
+    s_x = sx[j, i]
+    s_y = sy[j, i]
+    same = (_same_slope(sx[j, i - 1], sy[j, i - 1], s_x, s_y)
+            and _same_slope(sx[j, i + 1], sy[j, i + 1], s_x, s_y)
+            and _same_slope(sx[j - 1, i], sy[j - 1, i], s_x, s_y)
+            and _same_slope(sx[j + 1, i], sy[j + 1, i], s_x, s_y))
+    return 1.0 if same else 2.0
+
+
+@njit(cache=True, error_model="numpy")
+def _turn_momentum(lx, ly, fxm, fym, ux, uy, sx, sy, j, i, rx, ry, chi):
+    """The slope-break momentum (x, y) of cell (j, i) in a stage, over w_b: `_turn_inflow` of the mass fluxes of
+    its four faces (`_cell_mass_fluxes`; rx = dt/dx, ry = dt/dy); the pairs of faces are summed first, so that a
+    mirrored or transposed stencil rounds alike."""
+    s_x = sx[j, i]
+    s_y = sy[j, i]
+    f_w, f_e, f_s, f_n = _cell_mass_fluxes(lx, ly, fxm, fym, j, i)
+    wx, wy = _turn_inflow(f_w, ux[j, i - 1], uy[j, i - 1], sx[j, i - 1], sy[j, i - 1], s_x, s_y)
+    ex, ey = _turn_inflow(-f_e, ux[j, i + 1], uy[j, i + 1], sx[j, i + 1], sy[j, i + 1], s_x, s_y)
+    tsx, tsy = _turn_inflow(f_s, ux[j - 1, i], uy[j - 1, i], sx[j - 1, i], sy[j - 1, i], s_x, s_y)
+    tnx, tny = _turn_inflow(-f_n, ux[j + 1, i], uy[j + 1, i], sx[j + 1, i], sy[j + 1, i], s_x, s_y)
+    return chi * (rx * (wx + ex) + ry * (tsx + tnx)), chi * (rx * (wy + ey) + ry * (tsy + tny))
 
 
 @njit(parallel=True, cache=True, error_model="numpy")
@@ -994,7 +1039,7 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
                 if s1 == MOVING and s2 == MOVING and not _against(f, ux[j, i], ux[j, i + 1]):
                     lx[j, i] = 0.0
                     continue
-                crit, dn = _criterion_x(m, geo, j, i, dx, dy, kk, g, law, params, dry)
+                crit, dn = _face_criterion(m, geo, j, i, False, dx, dy, kk, g, law, params, dry)
                 lx[j, i], fxm[j, i], fxn[j, i], fxt[j, i] = _hold_face(
                     crit, dn, s1, s2, open_[j, i], open_[j, i + 1], px[j, i], px[j, i + 1],
                     ux[j, i], ux[j, i + 1], uy[j, i], uy[j, i + 1], f, fxn[j, i], fxt[j, i], chi)
@@ -1009,7 +1054,7 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
             if s1 == MOVING and s2 == MOVING and not _against(f, uy[j, i], uy[j + 1, i]):
                 ly[j, i] = 0.0
                 continue
-            crit, dn = _criterion_y(m, geo, j, i, dx, dy, kk, g, law, params, dry)
+            crit, dn = _face_criterion(m, geo, j, i, True, dx, dy, kk, g, law, params, dry)
             ly[j, i], fym[j, i], fyn[j, i], fyt[j, i] = _hold_face(
                 crit, dn, s1, s2, open_[j, i], open_[j + 1, i], py[j, i], py[j + 1, i],
                 uy[j, i], uy[j + 1, i], ux[j, i], ux[j + 1, i], f, fyn[j, i], fyt[j, i], chi)
@@ -1027,26 +1072,13 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
             for i in range(i0, i1):
                 if open_[j, i] == 0.0:
                     continue
-                s_x = sx[j, i]
-                s_y = sy[j, i]
                 flag = planar[j, i]
                 if flag == 0.0:
-                    # first visit: does any neighbour's slope differ? (all four are inside the geometry's halo)
-                    same = (_same_slope(sx[j, i - 1], sy[j, i - 1], s_x, s_y)
-                            and _same_slope(sx[j, i + 1], sy[j, i + 1], s_x, s_y)
-                            and _same_slope(sx[j - 1, i], sy[j - 1, i], s_x, s_y)
-                            and _same_slope(sx[j + 1, i], sy[j + 1, i], s_x, s_y))
-                    flag = 1.0 if same else 2.0
+                    flag = _planar_flag(sx, sy, j, i)
                     planar[j, i] = flag
                 if flag == 1.0:
                     continue  # no slope break here (`stage_update` reads the flag)
-                f_w, f_e, f_s, f_n = _cell_mass_fluxes(lx, ly, fxm, fym, j, i)
-                wx, wy = _turn_inflow(f_w, ux[j, i - 1], uy[j, i - 1], sx[j, i - 1], sy[j, i - 1], s_x, s_y)
-                ex, ey = _turn_inflow(-f_e, ux[j, i + 1], uy[j, i + 1], sx[j, i + 1], sy[j, i + 1], s_x, s_y)
-                tsx, tsy = _turn_inflow(f_s, ux[j - 1, i], uy[j - 1, i], sx[j - 1, i], sy[j - 1, i], s_x, s_y)
-                tnx, tny = _turn_inflow(-f_n, ux[j + 1, i], uy[j + 1, i], sx[j + 1, i], sy[j + 1, i], s_x, s_y)
-                turn_x[j, i] = chi * (rx * (wx + ex) + ry * (tsx + tnx))
-                turn_y[j, i] = chi * (rx * (wy + ey) + ry * (tsy + tny))
+                turn_x[j, i], turn_y[j, i] = _turn_momentum(lx, ly, fxm, fym, ux, uy, sx, sy, j, i, rx, ry, chi)
 
 
 @njit(parallel=True, cache=True, error_model="numpy")
@@ -1462,7 +1494,7 @@ def _any_rest(m, px, py, geo, box, dry):
     return False
 
 
-@njit(parallel=True, cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def advance(m, px, py, geo, work, peaks, box, par, ipar, law, params, series, modes, time, t_stop,
             max_steps, budget, energy, speed_rows, row_stats):
     """Advance (m, px, py) in place from `time` towards `t_stop`, at most `max_steps` steps.

@@ -20,7 +20,28 @@ ORDER_PARAMETER = 4
 
 @njit(inline="always", cache=True, error_model="numpy")
 def basal_stress(law, params, thickness, speed, g_normal):
-    """tau_b / rho (m^2/s^2) of moving material, always >= 0 and opposed to the velocity."""
+    """tau_b / rho (m^2/s^2) of moving material, always >= 0 and opposed to the velocity.
+
+    Coulomb is inlined at the call site; the other laws go through one compiled function
+    (`_basal_stress_of_law`), so that a kernel with many call sites does not compile every law's code at each
+    of them (the results are the same either way)."""
+    if law == COULOMB:
+        return coulomb.basal_stress(params, thickness, speed, g_normal)
+    return _basal_stress_of_law(law, params, thickness, speed, g_normal)
+
+
+@njit(inline="always", cache=True, error_model="numpy")
+def static_stress(law, params, thickness, g_normal):
+    """Largest tau / rho (m^2/s^2) the bed can hold at rest (the static threshold); Coulomb inlined, the other
+    laws through `_static_stress_of_law` (see `basal_stress`)."""
+    if law == COULOMB:
+        return coulomb.static_stress(params, thickness, g_normal)
+    return _static_stress_of_law(law, params, thickness, g_normal)
+
+
+@njit(cache=True, error_model="numpy")
+def _basal_stress_of_law(law, params, thickness, speed, g_normal):
+    """`basal_stress` of any law."""
     if law == POULIQUEN:
         return pouliquen.basal_stress(params, thickness, speed, g_normal)
     if law == VOELLMY:
@@ -32,9 +53,9 @@ def basal_stress(law, params, thickness, speed, g_normal):
     return coulomb.basal_stress(params, thickness, speed, g_normal)
 
 
-@njit(inline="always", cache=True, error_model="numpy")
-def static_stress(law, params, thickness, g_normal):
-    """Largest tau / rho (m^2/s^2) the bed can hold at rest (the static threshold)."""
+@njit(cache=True, error_model="numpy")
+def _static_stress_of_law(law, params, thickness, g_normal):
+    """`static_stress` of any law."""
     if law == POULIQUEN:
         return pouliquen.static_stress(params, thickness, g_normal)
     if law == VOELLMY:
