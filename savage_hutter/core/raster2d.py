@@ -172,6 +172,10 @@ SLOPE_BREAKS = ("map_velocity", "keep_speed")  # the names of par[P_TURN] = 0, 1
 (I_ORDER, I_LIMITER, I_LAW, I_BCW, I_BCE, I_BCS, I_BCN, I_FULL_BOX) = range(8)
 INT_ROWS = 8
 
+# the per-row column spans of `set_spans` (rows 2k, 2k + 1 of the spans array: [lo, hi) per row)
+SPAN_CELLS, SPAN_RING, SPAN_READ = range(3)
+SPAN_ROWS = 6
+
 
 # ---------------------------------------------------------------------------------------------
 @njit(inline="always", cache=True, error_model="numpy")
@@ -452,6 +456,94 @@ def _film_row(m, p, q, up, uq, a, b, dry):
         uq[i] = vq if mm > 0.0 else 0.0
 
 
+@njit(inline="always", cache=True, error_model="numpy")
+def _span(spans, k, j, lo, hi):
+    """Columns [a, b) of row j in span k (SPAN_CELLS, SPAN_RING or SPAN_READ) of `set_spans`, within [lo, hi)
+    (empty: a = b)."""
+    a = max(spans[2 * k, j], lo)
+    b = min(spans[2 * k + 1, j], hi)
+    return a, max(a, b)
+
+
+@njit(inline="always", cache=True, error_model="numpy")
+def _cell_span(spans, box, j):
+    """The computed cells [a, b) of row j: SPAN_CELLS within the box (empty outside the box's rows)."""
+    if j < box[0] or j >= box[1]:
+        return box[2], box[2]
+    return _span(spans, SPAN_CELLS, j, box[2], box[3])
+
+
+@njit(inline="always", cache=True, error_model="numpy")
+def _hull(a1, b1, a2, b2, a3, b3):
+    """The smallest column range [a, b) that holds the ranges [a1, b1), [a2, b2), [a3, b3) (empty ones ignored;
+    all empty: an empty range)."""
+    a = 1 << 62
+    b = -(1 << 62)
+    if b1 > a1:
+        a = min(a, a1)
+        b = max(b, b1)
+    if b2 > a2:
+        a = min(a, a2)
+        b = max(b, b2)
+    if b3 > a3:
+        a = min(a, a3)
+        b = max(b, b3)
+    if b < a:
+        return a1, a1
+    return a, b
+
+
+@njit(cache=True, error_model="numpy")
+def set_spans(spans, first, last, rows_lo, rows_hi, box, ipar, ny, nx):
+    """The columns each pass computes per row, from the wet extent of the rows rows_lo..rows_hi-1 (first[j],
+    last[j]: first and last column with m > 0, or -1): span k (0, 1, 2: SPAN_CELLS, SPAN_RING, SPAN_READ) of
+    row j is [min first - r, max last + r + 1) over the rows within r = HALO + k of j, the wet cells (row by
+    row, their column hull) dilated by r in the max norm; the passes intersect it with their box ranges.
+
+    SPAN_CELLS holds the cells that are updated (stage_update, the held test "inside", _accept), SPAN_RING the
+    cells whose still flags are read, SPAN_READ the cells whose film velocities are read. The cells of the box
+    outside them are dry at rest, and so are all their neighbours within two cells: everything the box would
+    compute there is zero (fluxes between dry cells vanish), so skipping them changes no bit, and dry cells
+    in a bounding box that a curved path fills only in part cost nothing. With periodic or inflow edges, or
+    I_FULL_BOX, the spans are the whole rows (the box alone decides)."""
+    exact = ipar[I_FULL_BOX] == 0
+    for e in range(4):
+        if ipar[I_BCW + e] == BC_INFLOW or ipar[I_BCW + e] == BC_PERIODIC:
+            exact = False
+    for j in range(max(box[0] - 2, 0), min(box[1] + 2, ny)):
+        for k in range(3):
+            if not exact:
+                spans[2 * k, j] = 0
+                spans[2 * k + 1, j] = nx
+                continue
+            r = HALO + k
+            a = nx
+            b = -1
+            for jj in range(max(j - r, rows_lo), min(j + r + 1, rows_hi)):
+                if first[jj] >= 0:
+                    a = min(a, int(first[jj]))
+                    b = max(b, int(last[jj]))
+            if b < 0:
+                spans[2 * k, j] = 0
+                spans[2 * k + 1, j] = 0
+            else:
+                spans[2 * k, j] = max(0, a - r)
+                spans[2 * k + 1, j] = min(nx, b + r + 1)
+
+
+@njit(cache=True, error_model="numpy")
+def row_extent(m, box, first, last):
+    """first[j], last[j]: the first and last column of row j of the box with m > 0 (or -1)."""
+    for j in range(box[0], box[1]):
+        first[j] = -1
+        last[j] = -1
+        for i in range(box[2], box[3]):
+            if m[j, i] > 0.0:
+                if first[j] < 0:
+                    first[j] = i
+                last[j] = i
+
+
 @njit(cache=True, error_model="numpy")
 def _reconstruct_row(m_m, m_c, m_p, u_m, u_c, u_p, t_m, t_c, t_p, o_m, o_c, o_p, k_c, a, b, limiter, dry,
                      plus_m, plus_u, plus_t, minus_m, minus_u, minus_t):
@@ -470,7 +562,7 @@ def _reconstruct_row(m_m, m_c, m_p, u_m, u_c, u_p, t_m, t_c, t_p, o_m, o_c, o_p,
 
 
 @njit(parallel=True, cache=True, error_model="numpy")
-def compute_fluxes(m, px, py, geo, work, box, par, ipar, law, params, speed_rows):
+def compute_fluxes(m, px, py, geo, work, box, par, ipar, law, params, speed_rows, spans):
     """Face fluxes of the state (m, px, py) on the box; returns (S_x max, S_y max).
 
     x-face (j, i) lies between cells (j, i) and (j, i+1); y-face (j, i) between (j, i) and (j+1, i).
@@ -508,11 +600,14 @@ def compute_fluxes(m, px, py, geo, work, box, par, ipar, law, params, speed_rows
     iv0 = max(i0 - 2, 0)
     iv1 = min(i1 + 2, nx)
     for j in prange(jv0, jv1):
-        _film_row(m[j], px[j], py[j], ux[j], uy[j], iv0, iv1, dry)
+        a, b = _span(spans, SPAN_READ, j, iv0, iv1)
+        _film_row(m[j], px[j], py[j], ux[j], uy[j], a, b, dry)
     # rows of faces j0-1..j1-1 in blocks of at least ROW_BLOCK rows, the blocks in parallel; within a block the
     # rows go in order, so that each cell is reconstructed once for both of its y-faces: (bm, bu, bt) hold the
     # +y face values of row j (from the previous row, or the block's prologue). The blocks do not depend on the
-    # thread count, and neither do the results.
+    # thread count, and neither do the results. Per row only the faces of the computed cells (`set_spans`): the
+    # x-faces of row j's cells, the y-faces of the cells of rows j and j + 1; a row is reconstructed on the hull
+    # of the cells of its own and its two neighbouring rows, which covers both of its rows of y-faces.
     rows = j1 - (j0 - 1)
     nb = max(1, rows // ROW_BLOCK)
     # the row buffers span the columns the faces of the box read, o..i1 (buffer index = column - o), so that a
@@ -545,11 +640,16 @@ def compute_fluxes(m, px, py, geo, work, box, par, ipar, law, params, speed_rows
         cols = slice(o, o + width)
         west = slice(o - 1, o - 1 + width)  # the same columns shifted by one (the -x / +x neighbours)
         east = slice(o + 1, o + 1 + width)
+        # cell spans of rows ja - 1, ja and ja + 1 (ca*, cb*: previous, current, next)
+        ca0, cb0 = _cell_span(spans, box, ja - 1)
+        ca1, cb1 = _cell_span(spans, box, ja)
+        ca2, cb2 = _cell_span(spans, box, ja + 1)
         if not first_order:
             r = ja
+            ra, rb = _hull(ca0, cb0, ca1, cb1, ca2, cb2)
             _reconstruct_row(m[r - 1, cols], m[r, cols], m[r + 1, cols], uy[r - 1, cols], uy[r, cols],
                              uy[r + 1, cols], ux[r - 1, cols], ux[r, cols], ux[r + 1, cols], open_[r - 1, cols],
-                             open_[r, cols], open_[r + 1, cols], ky[r, cols], i0 - o, i1 - o, limiter, dry,
+                             open_[r, cols], open_[r + 1, cols], ky[r, cols], ra - o, rb - o, limiter, dry,
                              bm, bu, bt, nm, nu, nt)
         for j in range(ja, jb):
             r = j + 1
@@ -557,42 +657,50 @@ def compute_fluxes(m, px, py, geo, work, box, par, ipar, law, params, speed_rows
             oj = open_[j, cols]
             uxj = ux[j, cols]
             uyj = uy[j, cols]
+            if j > ja:
+                ca1, cb1 = ca2, cb2
+                ca2, cb2 = _cell_span(spans, box, r)
             if j >= j0:
-                # x-faces of row j: faces i0-1..i1-1, between cells i and i + 1
+                # x-faces of row j: faces ca1-1..cb1-1, between cells i and i + 1
+                fa = ca1 - 1 - o
+                fb = cb1 - o if cb1 > ca1 else fa
                 if first_order:
                     _flux_row(mj, uxj, uyj, mj, uxj, uyj, mj, mj, oj, oj, fxk[j, cols], fxp[j, cols], fxm[j, cols],
-                              fxn[j, cols], fxt[j, cols], speed, 0, i1 - o, 1, chi)
+                              fxn[j, cols], fxt[j, cols], speed, fa, fb, 1, chi)
                 else:
                     # each cell is reconstructed once, for both of its x-faces: e* its +x face value (the left
                     # state of its east face), w* its -x face value (the right state of its west face)
                     _reconstruct_row(m[j, west], mj, m[j, east], ux[j, west], uxj, ux[j, east], uy[j, west], uyj,
-                                     uy[j, east], open_[j, west], oj, open_[j, east], kx[j, cols], 0, i1 + 1 - o,
-                                     limiter, dry, em, eu, et, wm, wu, wt)
+                                     uy[j, east], open_[j, west], oj, open_[j, east], kx[j, cols], fa,
+                                     fb + 1 if fb > fa else fa, limiter, dry, em, eu, et, wm, wu, wt)
                     _flux_row(em, eu, et, wm, wu, wt, mj, mj, oj, oj, fxk[j, cols], fxp[j, cols], fxm[j, cols],
-                              fxn[j, cols], fxt[j, cols], speed, 0, i1 - o, 1, chi)
+                              fxn[j, cols], fxt[j, cols], speed, fa, fb, 1, chi)
                 smax = 0.0
-                for k in range(0, i1 - o):
+                for k in range(fa, fb):
                     smax = max(smax, speed[k])
                 speed_rows[0, j] = smax
 
-            # y-faces between rows j and j+1: columns i0..i1-1
+            # y-faces between rows j and j+1: the columns of the cells of both rows
+            ya, yb = _hull(ca1, cb1, ca2, cb2, ca2, cb2)
             mr = m[r, cols]
             orr = open_[r, cols]
             if first_order:
                 _flux_row(mj, uyj, uxj, mr, uy[r, cols], ux[r, cols], mj, mr, oj, orr, fyk[j, cols], fyp[j, cols],
-                          fym[j, cols], fyn[j, cols], fyt[j, cols], speed, i0 - o, i1 - o, 0, chi)
+                          fym[j, cols], fyn[j, cols], fyt[j, cols], speed, ya - o, yb - o, 0, chi)
             else:
+                ca3, cb3 = _cell_span(spans, box, r + 1)
+                ra, rb = _hull(ca1, cb1, ca2, cb2, ca3, cb3)
                 _reconstruct_row(mj, mr, m[r + 1, cols], uyj, uy[r, cols], uy[r + 1, cols], uxj, ux[r, cols],
-                                 ux[r + 1, cols], oj, orr, open_[r + 1, cols], ky[r, cols], i0 - o, i1 - o, limiter,
+                                 ux[r + 1, cols], oj, orr, open_[r + 1, cols], ky[r, cols], ra - o, rb - o, limiter,
                                  dry, nm, nu, nt, qm, qu, qt)
                 _flux_row(bm, bu, bt, qm, qu, qt, mj, mr, oj, orr, fyk[j, cols], fyp[j, cols], fym[j, cols],
-                          fyn[j, cols], fyt[j, cols], speed, i0 - o, i1 - o, 0, chi)
-                for k in range(i0 - o, i1 - o):
+                          fyn[j, cols], fyt[j, cols], speed, ya - o, yb - o, 0, chi)
+                for k in range(ra - o, rb - o):
                     bm[k] = nm[k]
                     bu[k] = nu[k]
                     bt[k] = nt[k]
             smax = 0.0
-            for k in range(i0 - o, i1 - o):
+            for k in range(ya - o, yb - o):
                 smax = max(smax, speed[k])
             speed_rows[1, j + 1] = smax
     sx_max = 0.0
@@ -910,6 +1018,20 @@ def _against(f, u1, u2):
     return (f < 0.0 and u1 > 0.0 and u2 >= 0.0) or (f > 0.0 and u2 < 0.0 and u1 <= 0.0)
 
 
+@njit(inline="always", cache=True, error_model="numpy")
+def _dry_face(m, geo, j1, i1, j2, i2, dry):
+    """True where no material on either side of the face between cells 1 and 2 is thicker than h_dry (a closed
+    side mirrors the open one, as in `_thick`): the face's criterion holds trivially (`_lock`) and `_hold_face`
+    locks it and keeps its fluxes, so `hold_faces` skips both (dry cells in the box cost no criterion)."""
+    o1 = geo[GEO_OPEN, j1, i1]
+    o2 = geo[GEO_OPEN, j2, i2]
+    if o1 == 0.0 and o2 == 0.0:
+        return True
+    h1 = geo[GEO_C, j1, i1] * m[j1, i1] if o1 != 0.0 else geo[GEO_C, j2, i2] * m[j2, i2]
+    h2 = geo[GEO_C, j2, i2] * m[j2, i2] if o2 != 0.0 else h1
+    return h1 <= dry and h2 <= dry
+
+
 @njit(cache=True, error_model="numpy")
 def _planar_flag(sx, sy, j, i):
     """W_PLANAR of cell (j, i): 1.0 if its four neighbours share its slope (`_same_slope`), else 2.0 (all four are
@@ -924,22 +1046,34 @@ def _planar_flag(sx, sy, j, i):
 
 
 @njit(cache=True, error_model="numpy")
-def _turn_momentum(lx, ly, fxm, fym, ux, uy, sx, sy, j, i, rx, ry, chi):
-    """The slope-break momentum (x, y) of cell (j, i) in a stage, over w_b: `_turn_inflow` of the mass fluxes of
-    its four faces (`_cell_mass_fluxes`; rx = dt/dx, ry = dt/dy); the pairs of faces are summed first, so that a
-    mirrored or transposed stencil rounds alike."""
-    s_x = sx[j, i]
-    s_y = sy[j, i]
-    f_w, f_e, f_s, f_n = _cell_mass_fluxes(lx, ly, fxm, fym, j, i)
-    wx, wy = _turn_inflow(f_w, ux[j, i - 1], uy[j, i - 1], sx[j, i - 1], sy[j, i - 1], s_x, s_y)
-    ex, ey = _turn_inflow(-f_e, ux[j, i + 1], uy[j, i + 1], sx[j, i + 1], sy[j, i + 1], s_x, s_y)
-    tsx, tsy = _turn_inflow(f_s, ux[j - 1, i], uy[j - 1, i], sx[j - 1, i], sy[j - 1, i], s_x, s_y)
-    tnx, tny = _turn_inflow(-f_n, ux[j + 1, i], uy[j + 1, i], sx[j + 1, i], sy[j + 1, i], s_x, s_y)
-    return chi * (rx * (wx + ex) + ry * (tsx + tnx)), chi * (rx * (wy + ey) + ry * (tsy + tny))
+def _turn_row(lx, ly, fxm, fym, ux, uy, sx, sy, open_, planar, turn_x, turn_y, j, a, b, rx, ry, chi):
+    """The slope-break momentum (x, y) over w_b of the cells a..b-1 of row j in a stage, into turn_x / turn_y:
+    `_turn_inflow` of the mass fluxes of each cell's four faces (`_cell_mass_fluxes`; rx = dt/dx, ry = dt/dy),
+    the pairs of faces summed first, so that a mirrored or transposed stencil rounds alike. Cells whose four
+    neighbours share their slope (W_PLANAR 1, found at the first visit, `_planar_flag`) are skipped. A row
+    function, called by `hold_faces`: one compiled copy, one call per row."""
+    for i in range(a, b):
+        if open_[j, i] == 0.0:
+            continue
+        flag = planar[j, i]
+        if flag == 0.0:
+            flag = _planar_flag(sx, sy, j, i)
+            planar[j, i] = flag
+        if flag == 1.0:
+            continue  # no slope break here (`stage_update` reads the flag)
+        s_x = sx[j, i]
+        s_y = sy[j, i]
+        f_w, f_e, f_s, f_n = _cell_mass_fluxes(lx, ly, fxm, fym, j, i)
+        wx, wy = _turn_inflow(f_w, ux[j, i - 1], uy[j, i - 1], sx[j, i - 1], sy[j, i - 1], s_x, s_y)
+        ex, ey = _turn_inflow(-f_e, ux[j, i + 1], uy[j, i + 1], sx[j, i + 1], sy[j, i + 1], s_x, s_y)
+        tsx, tsy = _turn_inflow(f_s, ux[j - 1, i], uy[j - 1, i], sx[j - 1, i], sy[j - 1, i], s_x, s_y)
+        tnx, tny = _turn_inflow(-f_n, ux[j + 1, i], uy[j + 1, i], sx[j + 1, i], sy[j + 1, i], s_x, s_y)
+        turn_x[j, i] = chi * (rx * (wx + ex) + ry * (tsx + tnx))
+        turn_y[j, i] = chi * (rx * (wy + ey) + ry * (tsy + tny))
 
 
 @njit(parallel=True, cache=True, error_model="numpy")
-def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params, dt, limiter, any_rest):
+def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params, dt, limiter, any_rest, spans):
     """Locks of the faces of the box for a stage of length dt, and the flux into held material.
 
     Runs after `compute_fluxes` of the same state (uses its film velocities and edits its fluxes): the still
@@ -975,7 +1109,8 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
     step = work[W_STEP]
     fresh = work[W_STEP_ALT]
     for j in prange(j0, j1 if any_rest else j0):
-        for i in range(i0, i1):
+        ca, cb = _cell_span(spans, box, j)
+        for i in range(ca, cb):
             if (px[j, i] == 0.0 and py[j, i] == 0.0 and open_[j, i] != 0.0
                     and geo[GEO_C, j, i] * m[j, i] > dry):
                 fresh[j, i] = _step_holds(m, px, py, px_a, py_a, w_a, w_b, ux, uy, geo, work, step, j, i, dt, dx,
@@ -1016,8 +1151,10 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
                     if ok:
                         fym[j, i], fyn[j, i], fyt[j, i], ly[j, i] = fm, fn, ft, STEP_NEW_LEFT
     for j in prange(max(j0 - 1, 1), min(j1 + 1, ny - 1)):
-        for i in range(max(i0 - 1, 1), min(i1 + 1, nx - 1)):
-            inside = j >= j0 and j < j1 and i >= i0 and i < i1
+        ca, cb = _cell_span(spans, box, j)
+        ra, rb = _span(spans, SPAN_RING, j, max(i0 - 1, 1), min(i1 + 1, nx - 1))
+        for i in range(ra, rb):
+            inside = i >= ca and i < cb
             step_w = step_e = step_s = step_n = False
             if any_rest and inside:
                 step_w = lx[j, i - 1] == STEP_NEW_RIGHT
@@ -1027,8 +1164,9 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
             still[j, i] = _cell_still(m, px, py, px_a, py_a, w_a, w_b, ux, uy, geo, work, j, i, inside, dt, dx, dy,
                                       g, curv, curv_force, law, params, dry, step_w, step_e, step_s, step_n)
     for j in prange(j0 - 1, j1):
+        ca, cb = _cell_span(spans, box, j)
         if j >= j0:
-            for i in range(i0 - 1, i1):
+            for i in range(ca - 1, cb if cb > ca else ca - 1):
                 if any_rest and lx[j, i] >= STEP_NEW_LEFT:
                     if lx[j, i] < STEP_LEFT:
                         lx[j, i] += STEP_LEFT - STEP_NEW_LEFT
@@ -1039,11 +1177,16 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
                 if s1 == MOVING and s2 == MOVING and not _against(f, ux[j, i], ux[j, i + 1]):
                     lx[j, i] = 0.0
                     continue
+                if _dry_face(m, geo, j, i, j, i + 1, dry):
+                    lx[j, i] = 1.0
+                    continue
                 crit, dn = _face_criterion(m, geo, j, i, False, dx, dy, kk, g, law, params, dry)
                 lx[j, i], fxm[j, i], fxn[j, i], fxt[j, i] = _hold_face(
                     crit, dn, s1, s2, open_[j, i], open_[j, i + 1], px[j, i], px[j, i + 1],
                     ux[j, i], ux[j, i + 1], uy[j, i], uy[j, i + 1], f, fxn[j, i], fxt[j, i], chi)
-        for i in range(i0, i1):
+        na, nb = _cell_span(spans, box, j + 1)
+        ya, yb = _hull(ca, cb, na, nb, na, nb)
+        for i in range(ya, yb):
             if any_rest and ly[j, i] >= STEP_NEW_LEFT:
                 if ly[j, i] < STEP_LEFT:
                     ly[j, i] += STEP_LEFT - STEP_NEW_LEFT
@@ -1054,40 +1197,32 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
             if s1 == MOVING and s2 == MOVING and not _against(f, uy[j, i], uy[j + 1, i]):
                 ly[j, i] = 0.0
                 continue
+            if _dry_face(m, geo, j, i, j + 1, i, dry):
+                ly[j, i] = 1.0
+                continue
             crit, dn = _face_criterion(m, geo, j, i, True, dx, dy, kk, g, law, params, dry)
             ly[j, i], fym[j, i], fyn[j, i], fyt[j, i] = _hold_face(
                 crit, dn, s1, s2, open_[j, i], open_[j + 1, i], py[j, i], py[j + 1, i],
                 uy[j, i], uy[j + 1, i], ux[j, i], ux[j + 1, i], f, fyn[j, i], fyt[j, i], chi)
     if par[P_TURN] != 0.0:
-        # the slope break (`_turn_inflow`) from the stage's final mass fluxes, for `stage_update`; the pairs of
-        # faces are summed first, so that a mirrored or transposed stencil rounds alike
+        # the slope break (`_turn_inflow`) from the stage's final mass fluxes, for `stage_update`
         rx = dt / dx
         ry = dt / dy
-        sx = geo[GEO_SX]
-        sy = geo[GEO_SY]
-        turn_x = work[W_TX]
-        turn_y = work[W_TY]
-        planar = work[W_PLANAR]
         for j in prange(j0, j1):
-            for i in range(i0, i1):
-                if open_[j, i] == 0.0:
-                    continue
-                flag = planar[j, i]
-                if flag == 0.0:
-                    flag = _planar_flag(sx, sy, j, i)
-                    planar[j, i] = flag
-                if flag == 1.0:
-                    continue  # no slope break here (`stage_update` reads the flag)
-                turn_x[j, i], turn_y[j, i] = _turn_momentum(lx, ly, fxm, fym, ux, uy, sx, sy, j, i, rx, ry, chi)
+            ca, cb = _cell_span(spans, box, j)
+            _turn_row(lx, ly, fxm, fym, ux, uy, geo[GEO_SX], geo[GEO_SY], open_, work[W_PLANAR], work[W_TX],
+                      work[W_TY], j, ca, cb, rx, ry, chi)
 
 
 @njit(parallel=True, cache=True, error_model="numpy")
 def stage_update(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, dt, geo, work, box, par, law, params,
-                 m_out, px_out, py_out, bad_rows, rest_rows):
+                 m_out, px_out, py_out, bad_rows, rest_rows, spans):
     """One stage U_out = w_a U_a + w_b (U_b + dt L(U_b)) with the implicit friction projection.
 
     Uses the fluxes, locks and film velocities of `compute_fluxes(U_b)`. Returns the number of cells with
-    h < 0 beyond round-off, plus 10^9 per non-finite value."""
+    h < 0 beyond round-off, plus 10^9 per non-finite value. Updates the computed cells of `set_spans`
+    (SPAN_CELLS); the other cells of the box within SPAN_READ, which the next stage reads, are dry at rest and
+    get zeros."""
     j0, j1, i0, i1 = box[0], box[1], box[2], box[3]
     dx = par[P_DX]
     dy = par[P_DY]
@@ -1115,8 +1250,10 @@ def stage_update(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, dt, geo, work, box,
     for j in prange(j0, j1):
         bad = 0
         resting = 0
-        for i in range(i0, i1):
-            if open_[j, i] == 0.0:
+        ca, cb = _cell_span(spans, box, j)
+        ra, rb = _span(spans, SPAN_READ, j, i0, i1)
+        for i in range(ra, rb):
+            if open_[j, i] == 0.0 or i < ca or i >= cb:
                 m_out[j, i] = 0.0
                 px_out[j, i] = 0.0
                 py_out[j, i] = 0.0
@@ -1333,33 +1470,39 @@ def fill_ghosts(m, px, py, geo, ipar, par, series, modes, time, box):
 
 
 @njit(cache=True, error_model="numpy")
-def _boundary_outflow(work, box, ny, nx, weight, budget):
-    """Add weight x (mass flux out of the domain per unit length, summed over each edge) to budget."""
+def _boundary_outflow(work, box, ny, nx, weight, budget, spans):
+    """Add weight x (mass flux out of the domain per unit length, summed over each edge) to budget (the edge
+    faces of the computed cells of `set_spans`; elsewhere the edge cells are dry)."""
     j0, j1, i0, i1 = box[0], box[1], box[2], box[3]
     if i0 == NG:
         for j in range(j0, j1):
-            if work[W_LX, j, NG - 1] == 0.0:
+            ca, cb = _cell_span(spans, box, j)
+            if cb > ca and ca == NG and work[W_LX, j, NG - 1] == 0.0:
                 budget[WEST] -= weight * work[W_FXM, j, NG - 1]
     if i1 == nx - NG:
         for j in range(j0, j1):
-            if work[W_LX, j, nx - NG - 1] == 0.0:
+            ca, cb = _cell_span(spans, box, j)
+            if cb > ca and cb == nx - NG and work[W_LX, j, nx - NG - 1] == 0.0:
                 budget[EAST] += weight * work[W_FXM, j, nx - NG - 1]
     if j0 == NG:
-        for i in range(i0, i1):
+        ca, cb = _cell_span(spans, box, NG)
+        for i in range(ca, cb):
             if work[W_LY, NG - 1, i] == 0.0:
                 budget[SOUTH] -= weight * work[W_FYM, NG - 1, i]
     if j1 == ny - NG:
-        for i in range(i0, i1):
+        ca, cb = _cell_span(spans, box, ny - NG - 1)
+        for i in range(ca, cb):
             if work[W_LY, ny - NG - 1, i] == 0.0:
                 budget[NORTH] += weight * work[W_FYM, ny - NG - 1, i]
 
 
 @njit(parallel=True, cache=True, error_model="numpy")
-def _accept(m, px, py, m_new, px_new, py_new, geo, peaks, box, par, time, row_stats):
+def _accept(m, px, py, m_new, px_new, py_new, geo, peaks, box, par, time, row_stats, spans):
     """Copy the accepted state, update the peaks, and reduce the wet extent and kinetic energy per row.
 
     row_stats[0, j] / [1, j]: first / last wet column of row j (or -1); row_stats[2, j]: sum of
-    1/2 m |V|^2 over the row (per unit density and cell area)."""
+    1/2 m |V|^2 over the row (per unit density and cell area). Only the computed cells of `set_spans` (the
+    other cells of the box are dry and stay so in the step)."""
     j0, j1, i0, i1 = box[0], box[1], box[2], box[3]
     dry = par[P_DRY]
     threshold = par[P_ARRIVE]
@@ -1367,7 +1510,8 @@ def _accept(m, px, py, m_new, px_new, py_new, geo, peaks, box, par, time, row_st
         first = -1
         last = -1
         energy = 0.0
-        for i in range(i0, i1):
+        ca, cb = _cell_span(spans, box, j)
+        for i in range(ca, cb):
             mm = m_new[j, i]
             qx = px_new[j, i]
             qy = py_new[j, i]
@@ -1446,8 +1590,9 @@ def _clip_box(jlo, jhi, ilo, ihi, box, ipar, ny, nx):
 
 
 @njit(cache=True, error_model="numpy")
-def wet_box(box, row_stats, ipar, ny, nx, energy_out):
-    """Move the box to the wet extent found by `_accept` (plus HALO); energy_out[0] = kinetic energy sum."""
+def wet_box(box, row_stats, ipar, ny, nx, energy_out, spans):
+    """Move the box to the wet extent found by `_accept` (plus HALO), and the spans with it (`set_spans`);
+    energy_out[0] = kinetic energy sum."""
     j0, j1 = box[0], box[1]
     jlo = ny
     jhi = -1
@@ -1463,6 +1608,7 @@ def wet_box(box, row_stats, ipar, ny, nx, energy_out):
             ihi = max(ihi, int(row_stats[1, j]))
     energy_out[0] = energy
     _clip_box(jlo, jhi, ilo, ihi, box, ipar, ny, nx)
+    set_spans(spans, row_stats[0], row_stats[1], j0, j1, box, ipar, ny, nx)
 
 
 @njit(cache=True, error_model="numpy")
@@ -1526,6 +1672,13 @@ def advance(m, px, py, geo, work, peaks, box, par, ipar, law, params, series, mo
     # skips the step faces (`_step_face`) and leaves the step flags as they are; a function of the state, so that
     # results do not depend on how a run is split into calls
     any_rest = _any_rest(m, px, py, geo, box, par[P_DRY])
+    # the columns each pass computes per row (`set_spans`), from the state's wet extent, then kept up to date by
+    # wet_box
+    spans = np.zeros((SPAN_ROWS, ny), dtype=np.int64)
+    first = np.full(ny, -1.0)
+    last = np.full(ny, -1.0)
+    row_extent(m, box, first, last)
+    set_spans(spans, first, last, box[0], box[1], box, ipar, ny, nx)
     flow = np.zeros(4)
     steps = 0
     dt = 0.0
@@ -1537,7 +1690,7 @@ def advance(m, px, py, geo, work, peaks, box, par, ipar, law, params, series, mo
             time = t_stop
             break
         fill_ghosts(m, px, py, geo, ipar, par, series, modes, time, box)
-        smx, smy = compute_fluxes(m, px, py, geo, work, box, par, lim_ipar, law, params, speed_rows)
+        smx, smy = compute_fluxes(m, px, py, geo, work, box, par, lim_ipar, law, params, speed_rows, spans)
         rate = smx / dx + smy / dy
         if rate > 0.0:
             dt = cfl / rate
@@ -1551,24 +1704,24 @@ def advance(m, px, py, geo, work, peaks, box, par, ipar, law, params, series, mo
         rest_start = any_rest
         for attempt in range(12):
             if attempt > 0:
-                compute_fluxes(m, px, py, geo, work, box, par, lim_ipar, law, params, speed_rows)
+                compute_fluxes(m, px, py, geo, work, box, par, lim_ipar, law, params, speed_rows, spans)
                 any_rest = rest_start  # the retried stage starts again from (m, px, py)
-            hold_faces(m, px, py, px, py, 0.0, 1.0, geo, work, box, par, law, params, dt, limiter, any_rest)
+            hold_faces(m, px, py, px, py, 0.0, 1.0, geo, work, box, par, law, params, dt, limiter, any_rest, spans)
             flow[:] = 0.0
             weight = 1.0 if order == 1 else 0.5
             bad = stage_update(m, px, py, m, px, py, 0.0, 1.0, dt, geo, work, box, par, law, params,
-                               m1, px1, py1, bad_rows, rest_rows)
+                               m1, px1, py1, bad_rows, rest_rows, spans)
             any_rest = rest_rows[box[0]:box[1]].sum() > 0
-            _boundary_outflow(work, box, ny, nx, weight, flow)
+            _boundary_outflow(work, box, ny, nx, weight, flow, spans)
             if bad == 0 and order == 2:
                 fill_ghosts(m1, px1, py1, geo, ipar, par, series, modes, time + dt, box)
-                compute_fluxes(m1, px1, py1, geo, work, box, par, lim_ipar, law, params, speed_rows)
+                compute_fluxes(m1, px1, py1, geo, work, box, par, lim_ipar, law, params, speed_rows, spans)
                 hold_faces(m1, px1, py1, px, py, 0.5, 0.5, geo, work, box, par, law, params, dt, limiter,
-                           any_rest)
+                           any_rest, spans)
                 bad = stage_update(m, px, py, m1, px1, py1, 0.5, 0.5, dt, geo, work, box, par, law, params,
-                                   m2, px2, py2, bad_rows, rest_rows)
+                                   m2, px2, py2, bad_rows, rest_rows, spans)
                 any_rest = rest_rows[box[0]:box[1]].sum() > 0
-                _boundary_outflow(work, box, ny, nx, 0.5, flow)
+                _boundary_outflow(work, box, ny, nx, 0.5, flow, spans)
             if bad == 0:
                 status = STATUS_OK
                 break
@@ -1582,12 +1735,12 @@ def advance(m, px, py, geo, work, peaks, box, par, ipar, law, params, series, mo
             return time, steps, status, dt
         t_new = t_stop if last else time + dt
         if order == 1:
-            _accept(m, px, py, m1, px1, py1, geo, peaks, box, par, t_new, row_stats)
+            _accept(m, px, py, m1, px1, py1, geo, peaks, box, par, t_new, row_stats, spans)
         else:
-            _accept(m, px, py, m2, px2, py2, geo, peaks, box, par, t_new, row_stats)
+            _accept(m, px, py, m2, px2, py2, geo, peaks, box, par, t_new, row_stats, spans)
         for e in range(4):
             budget[e] += dt * flow[e] * (dy if e < 2 else dx)
-        wet_box(box, row_stats, ipar, ny, nx, energy)
+        wet_box(box, row_stats, ipar, ny, nx, energy, spans)
         energy[0] *= area
         if energy[0] > energy[1]:
             energy[1] = energy[0]

@@ -453,9 +453,11 @@ class Raster2D:
         ipar = self.ipar.copy()
         if ipar[k2d.I_ORDER] == 1:
             ipar[k2d.I_LIMITER] = 0
+        spans = np.zeros((k2d.SPAN_ROWS, self.m.shape[0]), dtype=np.int64)
+        spans[1::2] = self.m.shape[1]  # whole rows: the box alone decides
         with self._threads():
             smx, smy = k2d.compute_fluxes(self.m, self.px, self.py, self.geo, self.work, self.box, self.par, ipar,
-                                          int(self.law.law_id), self.law.params, self.speed_rows)
+                                          int(self.law.law_id), self.law.params, self.speed_rows, spans)
         rate = smx / self.dx + smy / self.dy
         return self.par[k2d.P_CFL] / rate if rate > 0 else math.inf
 
