@@ -99,9 +99,13 @@ Discretisation
   outflow (zero gradient), periodic, inflow (a bed-normal thickness and an along-bed speed into the
   domain, or a flux, with the characteristic treatment of core.boundary1d.inflow_state). Closed cells
   inside the domain are walls.
-- Cost: only the wet bounding box (plus a halo of HALO cells) is computed; rows run in parallel
-  (prange) in both passes; the face fluxes live in preallocated work planes; the largest speed is
-  reduced from a row buffer.
+- Cost: only the wet bounding box (plus a halo of HALO cells) is computed, and within it per row only the
+  columns within HALO of the wet cells (`set_spans`; the other cells of the box are dry at rest with dry
+  neighbours, where everything is exactly zero); rows run in parallel (prange) in every pass; the face
+  fluxes live in preallocated work planes; the largest speed is reduced from a row buffer. Small per-cell
+  functions are inlined; larger ones that run only near material at rest, and the per-row loops
+  (`_flux_row`, `_reconstruct_row`, `_turn_row`), are compiled once and called (numba's inlining copies and
+  retypes a function at every call site, which made the cold compile slow).
 """
 from __future__ import annotations
 
@@ -791,7 +795,7 @@ def _turn_inflow(f, ux, uy, sx_d, sy_d, sx, sy):
     return f * (gamma - 1.0) * ux, f * (gamma - 1.0) * uy
 
 
-@njit(cache=True, error_model="numpy")
+@njit(inline="always", cache=True, error_model="numpy")
 def _step_face(m, px, py, ux, uy, geo, jr, ir, ja, ia, dx, dy, kk, g, law, params, dry, limiter, chi):
     """(applies, f_m, f_n, f_t): is the face between cell A = (ja, ia) and its neighbour R = (jr, ir) a step
     face, and its flux.
@@ -870,35 +874,45 @@ def _step_holds(m, px, py, px_a, py_a, w_a, w_b, ux, uy, geo, work, before, j, i
     for side in range(4):
         jn = j + (1 if side == 3 else (-1 if side == 2 else 0))
         in_ = i + (1 if side == 1 else (-1 if side == 0 else 0))
-        ok, _, fn, ft = _step_face(m, px, py, ux, uy, geo, j, i, jn, in_, dx, dy, kk, g, law, params, dry, limiter,
-                                   chi)
-        if ok:
-            pressed += 1
-        elif before[jn, in_] != 0.0 and px[jn, in_] == 0.0 and py[jn, in_] == 0.0:
-            ok, _, fn, ft = _step_face(m, px, py, ux, uy, geo, jn, in_, j, i, dx, dy, kk, g, law, params, dry,
+        # first: does the neighbour press against the cell (the cell is the step)? then: does the cell press
+        # against a thicker resting neighbour that was a step in the stage before? (one call site of _step_face)
+        ok = False
+        fn = ft = 0.0
+        for turn in range(2):
+            if turn == 0:
+                jr, ir, ja, ia = j, i, jn, in_
+            elif before[jn, in_] != 0.0 and px[jn, in_] == 0.0 and py[jn, in_] == 0.0:
+                jr, ir, ja, ia = jn, in_, j, i
+            else:
+                break
+            ok, _, fn, ft = _step_face(m, px, py, ux, uy, geo, jr, ir, ja, ia, dx, dy, kk, g, law, params, dry,
                                        limiter, chi)
             if ok:
-                if side == 0:
-                    wall_w = True
-                elif side == 1:
-                    wall_e = True
-                elif side == 2:
-                    wall_s = True
-                else:
-                    wall_n = True
-        if ok:
-            if side == 0:
-                xn_w = fn
-                xt_w = ft
-            elif side == 1:
-                xn_e = fn
-                xt_e = ft
-            elif side == 2:
-                yn_s = fn
-                yt_s = ft
-            else:
-                yn_n = fn
-                yt_n = ft
+                break
+        if not ok:
+            continue
+        if turn == 0:
+            pressed += 1
+        elif side == 0:  # the step the cell presses against takes its push, as a wall
+            wall_w = True
+        elif side == 1:
+            wall_e = True
+        elif side == 2:
+            wall_s = True
+        else:
+            wall_n = True
+        if side == 0:
+            xn_w = fn
+            xt_w = ft
+        elif side == 1:
+            xn_e = fn
+            xt_e = ft
+        elif side == 2:
+            yn_s = fn
+            yt_s = ft
+        else:
+            yn_n = fn
+            yt_n = ft
     if pressed == 0:
         return 0.0
     qx, qy, g_n = _momentum_of_faces(px_a, py_a, w_a, w_b, px, py, geo, j, i, 0.0, 0.0, m[j, i], dt / dx, dt / dy,
@@ -1130,26 +1144,23 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
                     step[j, i] = 0.0
                 if not wet:
                     continue
-                if px[j, i - 1] == 0.0 and py[j, i - 1] == 0.0 and fresh[j, i - 1] != 0.0:
-                    ok, fm, fn, ft = _step_face(m, px, py, ux, uy, geo, j, i - 1, j, i, dx, dy, kk, g, law, params,
+                for side in range(4):  # west, east, south, north
+                    jn = j + (1 if side == 3 else (-1 if side == 2 else 0))
+                    in_ = i + (1 if side == 1 else (-1 if side == 0 else 0))
+                    if px[jn, in_] != 0.0 or py[jn, in_] != 0.0 or fresh[jn, in_] == 0.0:
+                        continue
+                    ok, fm, fn, ft = _step_face(m, px, py, ux, uy, geo, jn, in_, j, i, dx, dy, kk, g, law, params,
                                                 dry, limiter, chi)
-                    if ok:
-                        fxm[j, i - 1], fxn[j, i - 1], fxt[j, i - 1], lx[j, i - 1] = fm, fn, ft, STEP_NEW_RIGHT
-                if px[j, i + 1] == 0.0 and py[j, i + 1] == 0.0 and fresh[j, i + 1] != 0.0:
-                    ok, fm, fn, ft = _step_face(m, px, py, ux, uy, geo, j, i + 1, j, i, dx, dy, kk, g, law, params,
-                                                dry, limiter, chi)
-                    if ok:
-                        fxm[j, i], fxn[j, i], fxt[j, i], lx[j, i] = fm, fn, ft, STEP_NEW_LEFT
-                if px[j - 1, i] == 0.0 and py[j - 1, i] == 0.0 and fresh[j - 1, i] != 0.0:
-                    ok, fm, fn, ft = _step_face(m, px, py, ux, uy, geo, j - 1, i, j, i, dx, dy, kk, g, law, params,
-                                                dry, limiter, chi)
-                    if ok:
-                        fym[j - 1, i], fyn[j - 1, i], fyt[j - 1, i], ly[j - 1, i] = fm, fn, ft, STEP_NEW_RIGHT
-                if px[j + 1, i] == 0.0 and py[j + 1, i] == 0.0 and fresh[j + 1, i] != 0.0:
-                    ok, fm, fn, ft = _step_face(m, px, py, ux, uy, geo, j + 1, i, j, i, dx, dy, kk, g, law, params,
-                                                dry, limiter, chi)
-                    if ok:
-                        fym[j, i], fyn[j, i], fyt[j, i], ly[j, i] = fm, fn, ft, STEP_NEW_LEFT
+                    if not ok:
+                        continue
+                    # the face, and the side of it the pressed cell is on
+                    jf = min(j, jn)
+                    if_ = min(i, in_)
+                    mark = STEP_NEW_LEFT if side % 2 == 1 else STEP_NEW_RIGHT
+                    if side < 2:
+                        fxm[jf, if_], fxn[jf, if_], fxt[jf, if_], lx[jf, if_] = fm, fn, ft, mark
+                    else:
+                        fym[jf, if_], fyn[jf, if_], fyt[jf, if_], ly[jf, if_] = fm, fn, ft, mark
     for j in prange(max(j0 - 1, 1), min(j1 + 1, ny - 1)):
         ca, cb = _cell_span(spans, box, j)
         ra, rb = _span(spans, SPAN_RING, j, max(i0 - 1, 1), min(i1 + 1, nx - 1))
