@@ -71,12 +71,15 @@ def plane_scene(n: int, order: int, wet: bool = True, threads=None, limiter="min
                                 friction_law=COULOMB, threads=threads)
 
 
-def timed_steps(make, steps: int, repeats: int):
-    """Best wall and CPU time of `advance(1e9, steps)` over repeats (fresh run each); returns (wall, cpu, run)."""
+def timed_steps(make, steps: int, repeats: int, skip: int = 0):
+    """Best wall and CPU time of `advance(1e9, steps)` over repeats (fresh run each, after `skip` untimed steps);
+    returns (wall, cpu, run)."""
     best_wall = best_cpu = math.inf
     run = None
     for _ in range(repeats):
         run = make()
+        if skip:
+            run.advance(1e9, skip)
         w0, c0 = time.perf_counter(), time.process_time()
         status = run.advance(1e9, steps)
         wall, cpu = time.perf_counter() - w0, time.process_time() - c0
@@ -264,19 +267,23 @@ def bench_scaling(quick: bool, c_exe: Path | None) -> dict:
     repeats = 1 if quick else 2
     have = numba.config.NUMBA_NUM_THREADS
     rows = []
+    # from rest: the run's first steps, the first of which tests every resting cell as a step in the bed
+    # (core/raster2d._step_holds) and costs several later steps; flowing: the same number of steps after one
+    # untimed step, the cost of the steps of a long run
     for order in (1, 2):
-        best = {}
-        for _ in range(repeats):  # round-robin over the thread counts
-            for threads in (1, 2):
-                if threads > have:
-                    continue
-                wall, cpu, run = timed_steps(lambda: plane_scene(n, order, threads=threads), steps, 1)
-                best[threads] = min(best.get(threads, math.inf), wall)
-        for threads, wall in sorted(best.items()):
-            rows.append({"what": f"project, order {order}", "threads": threads, "wall_s": wall,
-                         "rate": n * n * steps / wall, "speedup": best[1] / wall})
-            print(f"  order {order} threads {threads}: {fmt_time(wall)} {n * n * steps / wall / 1e6:.1f} M/s "
-                  f"speed-up {best[1] / wall:.2f}", flush=True)
+        for label, skip in (("from rest", 0), ("flowing", 1)):
+            best = {}
+            for _ in range(repeats):  # round-robin over the thread counts
+                for threads in (1, 2):
+                    if threads > have:
+                        continue
+                    wall, cpu, run = timed_steps(lambda: plane_scene(n, order, threads=threads), steps, 1, skip)
+                    best[threads] = min(best.get(threads, math.inf), wall)
+            for threads, wall in sorted(best.items()):
+                rows.append({"what": f"project, order {order}, {label}", "threads": threads, "wall_s": wall,
+                             "rate": n * n * steps / wall, "speedup": best[1] / wall})
+                print(f"  order {order} {label} threads {threads}: {fmt_time(wall)} {n * n * steps / wall / 1e6:.1f} "
+                      f"M/s speed-up {best[1] / wall:.2f}", flush=True)
     if c_exe is not None:
         best = {t: run_c(c_exe, n, steps, t, repeats) for t in (1, 2)}
         for t, r in best.items():
@@ -290,7 +297,10 @@ def markdown_scaling(res: dict, info: str, quick: bool) -> str:
     n = res["n"]
     lines = ["## 2D scaling on 2 cores" + (" (QUICK run)" if quick else ""), "", info, "",
              f"The wet scene of the throughput section at {n}x{n} ({n * n / 1e6:g} M cells), {res['steps']} steps, "
-             "`Raster2D(threads=1 | 2)` (numba prange over rows), wall time, best of the repeats; the repeats go "
+             "`Raster2D(threads=1 | 2)` (numba prange over rows), wall time, best of the repeats; 'from rest': "
+             "the first steps of the run, whose first step tests every resting cell as a step in the bed "
+             "(`core/raster2d._step_holds`, several times a later step); 'flowing': the same number of steps "
+             "after one untimed step, what the steps of a long run cost; the repeats go "
              "round-robin over the thread counts. The C reference splits the rows between OpenMP threads. "
              "The machine's 2 cores are shared with other engineers' processes, which caps any 2-thread speed-up "
              "(see the load average).", "",
