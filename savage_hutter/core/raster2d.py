@@ -436,8 +436,10 @@ def _flux_row(ml, ul, tl, mr, ur, tr, m1, m2, o1, o2, kf, pf, fm_out, fn_out, ft
     coefficients kf[i], pf[i]; (fm, fn, ft)_out[i] and speed[i] (the largest speed, reduced by the caller).
     A separate (not inlined) function of 1D rows, so that the loop vectorises."""
     for k in range(b - a):
-        i = a + k
-        c = i + shift
+        # unsigned indices: numba tests a signed index for a negative (wrap-around) value at every access, which
+        # stops the loop from vectorising when a is not a constant (1.66x on this loop at first order)
+        i = np.uint64(a + k)
+        c = np.uint64(a + k + shift)
         fm, fn, ft, sp = _flux_select(ml[i], ul[i], tl[i], mr[c], ur[c], tr[c], m1[i], m2[c], o1[i], o2[c], kf[i],
                                       pf[i], chi)
         fm_out[i] = fm
@@ -452,7 +454,7 @@ def _film_row(m, p, q, up, uq, a, b, dry):
     the same arithmetic, vectorisable)."""
     dry2 = dry * dry
     for k in range(b - a):
-        i = a + k
+        i = np.uint64(a + k)  # unsigned: no wrap-around test per access (see `_flux_row`)
         mm = m[i]
         vp = p[i] / mm if mm >= dry else p[i] * mm / dry2
         vq = q[i] / mm if mm >= dry else q[i] * mm / dry2
@@ -556,7 +558,8 @@ def _reconstruct_row(m_m, m_c, m_p, u_m, u_c, u_p, t_m, t_c, t_p, o_m, o_c, o_p,
     goes to plus_*[k] and its -n face value to minus_*[k] (zeros where the cell is closed). Along x the views
     are one row shifted by a column, along y three rows. A function of its own, called by `compute_fluxes`
     for both directions: one compiled copy of the reconstruction instead of one per call site."""
-    for k in range(a, b):
+    for kk in range(a, b):
+        k = np.uint64(kk)  # unsigned: no wrap-around test per access (see `_flux_row`)
         if o_c[k] != 0.0:
             plus_m[k], plus_u[k], plus_t[k], minus_m[k], minus_u[k], minus_t[k] = _reconstruct_both(
                 m_m[k], m_c[k], m_p[k], u_m[k], u_c[k], u_p[k], t_m[k], t_c[k], t_p[k],
