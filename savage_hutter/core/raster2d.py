@@ -845,9 +845,10 @@ def _step_face(m, px, py, ux, uy, geo, jr, ir, ja, ia, dx, dy, kk, g, law, param
     em, eu, et, wm, wu, wt = _reconstruct_cell(m, ux, uy, geo, ja, ia, not x_face, limiter, dry)
     # A's +n face value if A is on the left, its -n face value if on the right; the other side is the wall
     if a_left:
-        fm, fn, ft, _ = _flux_select(em, eu, et, 0.0, 0.0, 0.0, em, 0.0, 1.0, 0.0, k_face, p_coef, chi)
+        ml, ul, tl, mr, ur, tr, o_l, o_r = em, eu, et, 0.0, 0.0, 0.0, 1.0, 0.0
     else:
-        fm, fn, ft, _ = _flux_select(0.0, 0.0, 0.0, wm, wu, wt, 0.0, wm, 0.0, 1.0, k_face, p_coef, chi)
+        ml, ul, tl, mr, ur, tr, o_l, o_r = 0.0, 0.0, 0.0, wm, wu, wt, 0.0, 1.0
+    fm, fn, ft, _ = _flux_select(ml, ul, tl, mr, ur, tr, ml, mr, o_l, o_r, k_face, p_coef, chi)
     return True, fm, fn, ft
 
 
@@ -896,26 +897,15 @@ def _step_holds(m, px, py, px_a, py_a, w_a, w_b, ux, uy, geo, work, before, j, i
             continue
         if turn == 0:
             pressed += 1
-        elif side == 0:  # the step the cell presses against takes its push, as a wall
-            wall_w = True
-        elif side == 1:
-            wall_e = True
-        elif side == 2:
-            wall_s = True
-        else:
-            wall_n = True
+        pushed = turn == 1  # the step the cell presses against takes its push, as a wall
         if side == 0:
-            xn_w = fn
-            xt_w = ft
+            xn_w, xt_w, wall_w = fn, ft, wall_w or pushed
         elif side == 1:
-            xn_e = fn
-            xt_e = ft
+            xn_e, xt_e, wall_e = fn, ft, wall_e or pushed
         elif side == 2:
-            yn_s = fn
-            yt_s = ft
+            yn_s, yt_s, wall_s = fn, ft, wall_s or pushed
         else:
-            yn_n = fn
-            yt_n = ft
+            yn_n, yt_n, wall_n = fn, ft, wall_n or pushed
     if pressed == 0:
         return 0.0
     qx, qy, g_n = _momentum_of_faces(px_a, py_a, w_a, w_b, px, py, geo, j, i, 0.0, 0.0, m[j, i], dt / dx, dt / dy,
@@ -1040,13 +1030,9 @@ def _dry_face(m, geo, j1, i1, j2, i2, dry):
     """True where no material on either side of the face between cells 1 and 2 is thicker than h_dry (a closed
     side mirrors the open one, as in `_thick`): the face's criterion holds trivially (`_lock`) and `_hold_face`
     locks it and keeps its fluxes, so `hold_faces` skips both (dry cells in the box cost no criterion)."""
-    o1 = geo[GEO_OPEN, j1, i1]
-    o2 = geo[GEO_OPEN, j2, i2]
-    if o1 == 0.0 and o2 == 0.0:
+    if geo[GEO_OPEN, j1, i1] == 0.0 and geo[GEO_OPEN, j2, i2] == 0.0:
         return True
-    h1 = geo[GEO_C, j1, i1] * m[j1, i1] if o1 != 0.0 else geo[GEO_C, j2, i2] * m[j2, i2]
-    h2 = geo[GEO_C, j2, i2] * m[j2, i2] if o2 != 0.0 else h1
-    return h1 <= dry and h2 <= dry
+    return _thick(m, geo, j1, i1, j2, i2) <= dry and _thick(m, geo, j2, i2, j1, i1) <= dry
 
 
 @njit(cache=True, error_model="numpy")
