@@ -241,7 +241,7 @@ def _face_coefficients(o1, o2, sn1, st1, sn2, st2, kg):
     return a_nn * kg * cf * cf, a_nt * 0.25 * kg * cf * cf
 
 
-@njit(cache=True, error_model="numpy")
+@njit(inline="always", cache=True, error_model="numpy")
 def _lock(h1, h2, gradn, gradt, o1, o2, wall_tp, wall_tm, sn1, st1, sn2, st2, k, g, law, params, dry):
     """(1.0 if friction holds the resting material on both sides of a face (see module docstring), else 0.0;
     the normal component of the driving acceleration D).
@@ -305,7 +305,7 @@ def _thick(m, geo, j, i, jc, ic):
     return geo[GEO_C, jc, ic] * m[jc, ic]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(inline="always", cache=True, error_model="numpy")
 def _criterion_x(m, geo, j, i, dx, dy, kk, g, law, params, dry):
     """(1.0 if the static criterion of `_lock` holds at x-face (j, i), else 0.0; the normal driving)."""
     open_ = geo[GEO_OPEN]
@@ -329,7 +329,7 @@ def _criterion_x(m, geo, j, i, dx, dy, kk, g, law, params, dry):
                  geo[GEO_SX, j, i + 1], geo[GEO_SY, j, i + 1], kk, g, law, params, dry)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(inline="always", cache=True, error_model="numpy")
 def _criterion_y(m, geo, j, i, dx, dy, kk, g, law, params, dry):
     """(1.0 if the static criterion of `_lock` holds at y-face (j, i), else 0.0; the normal driving)."""
     open_ = geo[GEO_OPEN]
@@ -353,10 +353,13 @@ def _criterion_y(m, geo, j, i, dx, dy, kk, g, law, params, dry):
                  geo[GEO_SY, j + 1, i], geo[GEO_SX, j + 1, i], kk, g, law, params, dry)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(inline="always", cache=True, error_model="numpy")
 def _face_criterion(m, geo, j, i, y_face, dx, dy, kk, g, law, params, dry):
-    """`_criterion_y` at y-face (j, i) if y_face, else `_criterion_x` at x-face (j, i): one compiled function for
-    every call site (it runs only at faces next to material that does not move)."""
+    """`_criterion_y` at y-face (j, i) if y_face, else `_criterion_x` at x-face (j, i). Inlined, with `_criterion_x`
+    / `_criterion_y` and `_lock`, at its four call sites (the face loops of `hold_faces` and `_step_face`'s two):
+    it runs at every face next to material that does not move, which in the first step of a release is every
+    face, and as calls of their own the three cost 84 ns per face instead of 47 (the first step at 600 x 600,
+    order 1: 300 -> 215 ms with the unsigned-index clamps)."""
     if y_face:
         return _criterion_y(m, geo, j, i, dx, dy, kk, g, law, params, dry)
     return _criterion_x(m, geo, j, i, dx, dy, kk, g, law, params, dry)
@@ -1055,7 +1058,9 @@ def _turn_row(lx, ly, fxm, fym, ux, uy, sx, sy, open_, planar, turn_x, turn_y, j
     the pairs of faces summed first, so that a mirrored or transposed stencil rounds alike. Cells whose four
     neighbours share their slope (W_PLANAR 1, found at the first visit, `_planar_flag`) are skipped. A row
     function, called by `hold_faces`: one compiled copy, one call per row."""
-    for i in range(a, b):
+    j = max(j, 1)  # (already >= 1: the max lets LLVM drop numba's wrap-around test at each index, see `_flux_row`)
+    for col in range(a, b):
+        i = max(col, 1)
         if open_[j, i] == 0.0:
             continue
         flag = planar[j, i]
@@ -1111,9 +1116,11 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
     # (`_step_holds`, from the flags of the stage before in W_STEP) into W_STEP_ALT (valid on resting cells only)
     step = work[W_STEP]
     fresh = work[W_STEP_ALT]
-    for j in prange(j0, j1 if any_rest else j0):
+    for row in prange(j0, j1 if any_rest else j0):
+        j = max(row, 1)  # (already >= 1: the max lets LLVM drop numba's wrap-around test at each index, see `_flux_row`)
         ca, cb = _cell_span(spans, box, j)
-        for i in range(ca, cb):
+        for col in range(ca, cb):
+            i = max(col, 1)
             if (px[j, i] == 0.0 and py[j, i] == 0.0 and open_[j, i] != 0.0
                     and geo[GEO_C, j, i] * m[j, i] > dry):
                 fresh[j, i] = _step_holds(m, px, py, px_a, py_a, w_a, w_b, ux, uy, geo, work, step, j, i, dt, dx,
@@ -1124,8 +1131,10 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
         # (`_step_face`) the wall flux and a mark (STEP_NEW_*, which the held test below reads); only the pressing
         # cell writes a step face (the resting side's `_cell_still` reads no fluxes, and a resting cell presses
         # only against thicker ones). A loop of its own: a call in the loop of the held test would slow it.
-        for j in prange(j0, j1):
-            for i in range(i0, i1):
+        for row in prange(j0, j1):
+            j = max(row, 1)  # (already >= 1: the max lets LLVM drop numba's wrap-around test at each index, see `_flux_row`)
+            for col in range(i0, i1):
+                i = max(col, 1)
                 wet = open_[j, i] != 0.0 and geo[GEO_C, j, i] * m[j, i] > dry
                 if wet and px[j, i] == 0.0 and py[j, i] == 0.0:
                     step[j, i] = fresh[j, i]
@@ -1150,10 +1159,12 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
                         fxm[jf, if_], fxn[jf, if_], fxt[jf, if_], lx[jf, if_] = fm, fn, ft, mark
                     else:
                         fym[jf, if_], fyn[jf, if_], fyt[jf, if_], ly[jf, if_] = fm, fn, ft, mark
-    for j in prange(max(j0 - 1, 1), min(j1 + 1, ny - 1)):
+    for row in prange(max(j0 - 1, 1), min(j1 + 1, ny - 1)):
+        j = max(row, 1)  # (already >= 1: the max lets LLVM drop numba's wrap-around test at each index, see `_flux_row`)
         ca, cb = _cell_span(spans, box, j)
         ra, rb = _span(spans, SPAN_RING, j, max(i0 - 1, 1), min(i1 + 1, nx - 1))
-        for i in range(ra, rb):
+        for col in range(ra, rb):
+            i = max(col, 1)
             inside = i >= ca and i < cb
             step_w = step_e = step_s = step_n = False
             if any_rest and inside:
@@ -1163,10 +1174,12 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
                 step_n = ly[j, i] == STEP_NEW_LEFT
             still[j, i] = _cell_still(m, px, py, px_a, py_a, w_a, w_b, ux, uy, geo, work, j, i, inside, dt, dx, dy,
                                       g, curv, curv_force, law, params, dry, step_w, step_e, step_s, step_n)
-    for j in prange(j0 - 1, j1):
+    for row in prange(j0 - 1, j1):
+        j = max(row, 1)  # (already >= 1: the max lets LLVM drop numba's wrap-around test at each index, see `_flux_row`)
         ca, cb = _cell_span(spans, box, j)
         if j >= j0:
-            for i in range(ca - 1, cb if cb > ca else ca - 1):
+            for col in range(ca - 1, cb if cb > ca else ca - 1):
+                i = max(col, 1)
                 if any_rest and lx[j, i] >= STEP_NEW_LEFT:
                     if lx[j, i] < STEP_LEFT:
                         lx[j, i] += STEP_LEFT - STEP_NEW_LEFT
@@ -1186,7 +1199,8 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
                     ux[j, i], ux[j, i + 1], uy[j, i], uy[j, i + 1], f, fxn[j, i], fxt[j, i], chi)
         na, nb = _cell_span(spans, box, j + 1)
         ya, yb = _hull(ca, cb, na, nb, na, nb)
-        for i in range(ya, yb):
+        for col in range(ya, yb):
+            i = max(col, 1)
             if any_rest and ly[j, i] >= STEP_NEW_LEFT:
                 if ly[j, i] < STEP_LEFT:
                     ly[j, i] += STEP_LEFT - STEP_NEW_LEFT
@@ -1247,12 +1261,14 @@ def stage_update(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, dt, geo, work, box,
     uxb = work[W_UX]
     uyb = work[W_UY]
     still = work[W_STILL]
-    for j in prange(j0, j1):
+    for row in prange(j0, j1):
+        j = max(row, 1)  # (already >= 1: the max lets LLVM drop numba's wrap-around test at each index, see `_flux_row`)
         bad = 0
         resting = 0
         ca, cb = _cell_span(spans, box, j)
         ra, rb = _span(spans, SPAN_READ, j, i0, i1)
-        for i in range(ra, rb):
+        for col in range(ra, rb):
+            i = max(col, 1)
             if open_[j, i] == 0.0 or i < ca or i >= cb:
                 m_out[j, i] = 0.0
                 px_out[j, i] = 0.0
@@ -1506,12 +1522,14 @@ def _accept(m, px, py, m_new, px_new, py_new, geo, peaks, box, par, time, row_st
     j0, j1, i0, i1 = box[0], box[1], box[2], box[3]
     dry = par[P_DRY]
     threshold = par[P_ARRIVE]
-    for j in prange(j0, j1):
+    for row in prange(j0, j1):
+        j = max(row, 0)  # (already >= 0: the max lets LLVM drop numba's wrap-around test at each index, see `_flux_row`)
         first = -1
         last = -1
         energy = 0.0
         ca, cb = _cell_span(spans, box, j)
-        for i in range(ca, cb):
+        for col in range(ca, cb):
+            i = max(col, 0)
             mm = m_new[j, i]
             qx = px_new[j, i]
             qy = py_new[j, i]
