@@ -241,7 +241,7 @@ def _face_coefficients(o1, o2, sn1, st1, sn2, st2, kg):
     return a_nn * kg * cf * cf, a_nt * 0.25 * kg * cf * cf
 
 
-@njit(inline="always", cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _lock(h1, h2, gradn, gradt, o1, o2, wall_tp, wall_tm, sn1, st1, sn2, st2, k, g, law, params, dry):
     """(1.0 if friction holds the resting material on both sides of a face (see module docstring), else 0.0;
     the normal component of the driving acceleration D).
@@ -305,7 +305,7 @@ def _thick(m, geo, j, i, jc, ic):
     return geo[GEO_C, jc, ic] * m[jc, ic]
 
 
-@njit(inline="always", cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _criterion_x(m, geo, j, i, dx, dy, kk, g, law, params, dry):
     """(1.0 if the static criterion of `_lock` holds at x-face (j, i), else 0.0; the normal driving)."""
     open_ = geo[GEO_OPEN]
@@ -329,7 +329,7 @@ def _criterion_x(m, geo, j, i, dx, dy, kk, g, law, params, dry):
                  geo[GEO_SX, j, i + 1], geo[GEO_SY, j, i + 1], kk, g, law, params, dry)
 
 
-@njit(inline="always", cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _criterion_y(m, geo, j, i, dx, dy, kk, g, law, params, dry):
     """(1.0 if the static criterion of `_lock` holds at y-face (j, i), else 0.0; the normal driving)."""
     open_ = geo[GEO_OPEN]
@@ -353,13 +353,13 @@ def _criterion_y(m, geo, j, i, dx, dy, kk, g, law, params, dry):
                  geo[GEO_SY, j + 1, i], geo[GEO_SX, j + 1, i], kk, g, law, params, dry)
 
 
-@njit(inline="always", cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _face_criterion(m, geo, j, i, y_face, dx, dy, kk, g, law, params, dry):
-    """`_criterion_y` at y-face (j, i) if y_face, else `_criterion_x` at x-face (j, i). Inlined, with `_criterion_x`
-    / `_criterion_y` and `_lock`, at its four call sites (the face loops of `hold_faces` and `_step_face`'s two):
-    it runs at every face next to material that does not move, which in the first step of a release is every
-    face, and as calls of their own the three cost 84 ns per face instead of 47 (the first step at 600 x 600,
-    order 1: 300 -> 215 ms with the unsigned-index clamps)."""
+    """`_criterion_y` at y-face (j, i) if y_face, else `_criterion_x` at x-face (j, i): one compiled function for
+    every call site (it runs only at faces next to material that does not move). Not inlined, nor are the two
+    and `_lock` inlined into it: as one inlined chain the criterion costs 47 ns per face instead of 84, and the
+    first step of a release (where every face needs it) 15 % less, but the cold compile takes 14 s longer, and
+    inlined at the four call sites, 47 s longer."""
     if y_face:
         return _criterion_y(m, geo, j, i, dx, dy, kk, g, law, params, dry)
     return _criterion_x(m, geo, j, i, dx, dy, kk, g, law, params, dry)
