@@ -184,7 +184,7 @@ def _hazard(args) -> int:
 
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
-    from .schema import ConfigError
+    from .schema import ConfigError, netcdf_path
     from topography.errors import TerrainError
 
     try:
@@ -212,6 +212,9 @@ def main(argv=None) -> int:
         output = args.output or cfg["output"]["path"]
         if not output:
             return _fail("output.path", "missing; give output.path in the config or --output PATH")
+        problem = netcdf_path(output)
+        if problem:
+            return _fail("--output", f"got {output!r}; {problem}")
         try:
             ds = run(cfg, output=output, quiet=args.quiet)
         except RunFailed as exc:

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any, Iterable
 
 from . import friction
-from .schema import (ConfigError, Key, closed_interval, non_negative, open_interval,
+from .schema import (ConfigError, Key, closed_interval, netcdf_path, non_negative, open_interval,
                      positive, read_toml, validate_table)
 
 SCENE = {
@@ -133,7 +133,8 @@ MODEL = {
 TIME = {"t_end": Key(float, doc="end time (s)", check=positive)}
 
 OUTPUT = {
-    "path": Key(str, "", "NetCDF file to write (relative to the working directory)"),
+    "path": Key(str, "", "NetCDF file to write, .nc or .nc4 (relative to the working directory)",
+                check=netcdf_path),
     "every": Key(float, 0.0, "seconds between frames", check=non_negative),
     "times": Key(list, [], "explicit frame times (s)"),
     "plots": Key(list, [], 'PNG plots: "profiles", "xt", "erosion" (with [erosion])'),

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Callable
 
 REQUIRED = object()
@@ -91,6 +92,17 @@ def positive(value) -> str | None:
 
 def non_negative(value) -> str | None:
     return None if value >= 0 else "must be >= 0"
+
+
+NETCDF_SUFFIXES = (".nc", ".nc4")
+
+
+def netcdf_path(value) -> str | None:
+    """The path of the NetCDF file a run writes: empty (no file) or ending in .nc / .nc4 (a run with
+    `--output x.txt` would otherwise write NetCDF under a name that says it is something else)."""
+    if value == "" or Path(str(value)).suffix.lower() in NETCDF_SUFFIXES:
+        return None
+    return "must end in " + " or ".join(NETCDF_SUFFIXES) + " (the run writes one NetCDF file)"
 
 
 def open_interval(low: float, high: float) -> Callable[[Any], str | None]:

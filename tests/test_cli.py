@@ -78,6 +78,23 @@ def test_output_that_cannot_be_written_names_the_users_path(tmp_path, capsys):
     assert ".part" not in err and not list(tmp_path.glob("**/*.part"))
 
 
+def test_output_must_be_a_netcdf_name(tmp_path, capsys):
+    # `run --output x.txt` wrote a NetCDF file named x.txt
+    from savage_hutter import cli as cli_module
+
+    config = write_config(tmp_path, BASE_TEXT)
+    code = cli_module.main(["run", str(config), "--output", str(tmp_path / "x.txt"), "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.splitlines() == [f"error: --output: got '{tmp_path / 'x.txt'}'; must end in .nc or .nc4 "
+                                              "(the run writes one NetCDF file)"]
+    assert list(tmp_path.iterdir()) == [config]
+    code = cli_module.main(["check", str(config), "--set", 'output.path="run.csv"'])
+    err = capsys.readouterr().err
+    assert code == 2 and err.startswith("error: output.path: got 'run.csv'; must end in .nc or .nc4"), err
+    for good in ("a.nc", "b.NC", "c.nc4", ""):
+        assert load_config(config, [f'output.path="{good}"'])["output"]["path"] == good
+
+
 def test_not_toml_exits_2(tmp_path):
     path = tmp_path / "bad.toml"
     path.write_text("[domain\ncells = 3")
