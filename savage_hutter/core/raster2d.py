@@ -1228,10 +1228,72 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
                       work[W_TY], j, ca, cb, rx, ry, chi)
 
 
+@njit(cache=True, error_model="numpy")
+def _update_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, a, b, rx, ry, dt, g, curv, curv_force,
+                level, tau, mu, coulomb, turn, dry, m_out, px_out, py_out, general):
+    """The common case of `stage_update` for the cells a..b-1 of row j, with the same arithmetic but without
+    branches, so that the loop vectorises (stage_update 2.1x at 600 x 600, order 1): an open cell that moves
+    (W_STILL MOVING) with its four faces unlocked, under Coulomb friction (`coulomb`) that does not stop it in
+    the stage, with no slope-break momentum (W_PLANAR 1, or `turn` false), thicker than 10^4 h_dry after the
+    stage, with h >= 0 and a finite state that still moves. It writes (m, px, py)_out as `stage_update` does
+    and general[i] = 0 for these cells, else 1: `stage_update` computes those on its general path, which
+    overwrites the outputs (and counts the resting and the bad cells; a common cell is neither)."""
+    lx = work[W_LX]
+    ly = work[W_LY]
+    still = work[W_STILL]
+    planar = work[W_PLANAR]
+    fxm = work[W_FXM]
+    fym = work[W_FYM]
+    uxb = work[W_UX]
+    uyb = work[W_UY]
+    jc = np.uint64(j)
+    js = np.uint64(j - 1)
+    for k in range(b - a):
+        # unsigned indices: no wrap-around test per access (see `_flux_row`)
+        i = np.uint64(a + k)
+        iw = np.uint64(a + k - 1)
+        f_w = fxm[jc, iw]
+        f_e = fxm[jc, i]
+        f_s = fym[js, i]
+        f_n = fym[jc, i]
+        mb = m_b[jc, i]
+        m_stage = mb - (rx * (f_e - f_w) + ry * (f_n - f_s))
+        m_new = w_a * m_a[jc, i] + w_b * m_stage
+        m_src = mb + level * (m_stage - mb)
+        c = geo[GEO_C, jc, i]
+        s_x = geo[GEO_SX, jc, i]
+        s_y = geo[GEO_SY, jc, i]
+        qx, qy, g_n = _momentum_of_faces(px_a, py_a, w_a, w_b, px_b, py_b, geo, jc, i, uxb[jc, i], uyb[jc, i],
+                                         m_src, rx, ry, dt, g, curv, curv_force, work[W_FXN, jc, iw],
+                                         work[W_FXN, jc, i], work[W_FXT, jc, iw], work[W_FXT, jc, i],
+                                         work[W_FYN, js, i], work[W_FYN, jc, i], work[W_FYT, js, i],
+                                         work[W_FYT, jc, i])
+        proj = s_x * qx + s_y * qy
+        q_mag = math.sqrt(qx * qx + qy * qy + proj * proj)
+        target = c * q_mag
+        s_new = target - tau * mu * g_n * c * m_src
+        ratio = s_new / target
+        qx_new = qx * ratio
+        qy_new = qy * ratio
+        common = (geo[GEO_OPEN, jc, i] != 0.0 and m_stage >= 0.0 and still[jc, i] == MOVING
+                  and lx[jc, iw] == 0.0 and lx[jc, i] == 0.0 and ly[js, i] == 0.0 and ly[jc, i] == 0.0
+                  and coulomb and (not turn or planar[jc, i] == 1.0) and q_mag > 0.0 and s_new >= 0.0
+                  and m_src > 0.0 and m_new * c > dry and m_new * c >= 1e4 * dry and m_new >= 0.0
+                  and (qx_new != 0.0 or qy_new != 0.0)
+                  and is_finite(m_new) and is_finite(qx_new) and is_finite(qy_new))
+        m_out[jc, i] = m_new
+        px_out[jc, i] = qx_new
+        py_out[jc, i] = qy_new
+        general[i] = 0 if common else 1
+
+
 @njit(parallel=True, cache=True, error_model="numpy")
 def stage_update(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, dt, geo, work, box, par, law, params,
                  m_out, px_out, py_out, bad_rows, rest_rows, spans):
     """One stage U_out = w_a U_a + w_b (U_b + dt L(U_b)) with the implicit friction projection.
+
+    Per row, the cells of the common case (moving, unlocked, Coulomb, thick) go through the branch-free row
+    function `_update_row`, and the others through the general loop below; both give the same bits.
 
     Uses the fluxes, locks and film velocities of `compute_fluxes(U_b)`. Returns the number of cells with
     h < 0 beyond round-off, plus 10^9 per non-finite value. Updates the computed cells of `set_spans`
@@ -1267,8 +1329,15 @@ def stage_update(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, dt, geo, work, box,
         resting = 0
         ca, cb = _cell_span(spans, box, j)
         ra, rb = _span(spans, SPAN_READ, j, i0, i1)
+        # the common cells of the row on a branch-free path (`_update_row`), the others below
+        general = np.ones(rb, dtype=np.int8)
+        if cb > ca and law == COULOMB:
+            _update_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, ca, cb, rx, ry, dt, g, curv,
+                        curv_force, level, tau, params[0], law == COULOMB, turn, dry, m_out, px_out, py_out, general)
         for col in range(ra, rb):
             i = max(col, 1)
+            if general[i] == 0:
+                continue
             if open_[j, i] == 0.0 or i < ca or i >= cb:
                 m_out[j, i] = 0.0
                 px_out[j, i] = 0.0
