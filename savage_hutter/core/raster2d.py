@@ -118,6 +118,7 @@ from .boundary1d import BC_INFLOW, BC_OUTFLOW, BC_PERIODIC, inflow_state
 from .friction_projection import project_momentum
 from .reconstruction import LIMITER_NONE, film_velocity, is_finite, limited_slope
 from .riemann import hll_wave_speeds
+from ..friction import coulomb
 from ..friction.dispatch import COULOMB, basal_stress, static_stress
 
 NG = 2
@@ -976,6 +977,47 @@ def _cell_still(m, px, py, px_a, py_a, w_a, w_b, ux_, uy_, geo, work, j, i, insi
 
 
 @njit(cache=True, error_model="numpy")
+def _still_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, j, a, b, dt, dx, dy, g, curv, curv_force, params, dry):
+    """`_cell_still` of the computed cells a..b-1 of row j into work[W_STILL], for Coulomb friction and no step
+    faces (a state without resting material), with the same arithmetic but without branches, so that the loop
+    vectorises (`hold_faces` 1.4x at 600 x 600, order 1)."""
+    still = work[W_STILL]
+    uxb = work[W_UX]
+    uyb = work[W_UY]
+    open_ = geo[GEO_OPEN]
+    rx = dt / dx
+    ry = dt / dy
+    jc = np.uint64(j)
+    js = np.uint64(j - 1)
+    jn = np.uint64(j + 1)
+    for k in range(b - a):
+        # unsigned indices: no wrap-around test per access (see `_flux_row`)
+        i = np.uint64(a + k)
+        iw = np.uint64(a + k - 1)
+        ie = np.uint64(a + k + 1)
+        c = geo[GEO_C, jc, i]
+        mm = m[jc, i]
+        h = c * mm
+        s_x = geo[GEO_SX, jc, i]
+        s_y = geo[GEO_SY, jc, i]
+        ux = uxb[jc, i]
+        uy = uyb[jc, i]
+        qx, qy, g_n = _momentum_of_faces(px_a, py_a, w_a, w_b, px, py, geo, jc, i, ux, uy, mm, rx, ry, dt, g, curv,
+                                         curv_force, work[W_FXN, jc, iw], work[W_FXN, jc, i], work[W_FXT, jc, iw],
+                                         work[W_FXT, jc, i], work[W_FYN, js, i], work[W_FYN, jc, i],
+                                         work[W_FYT, js, i], work[W_FYT, jc, i])
+        if (qx > 0.0 and open_[jc, ie] == 0.0) or (qx < 0.0 and open_[jc, iw] == 0.0):
+            qx = 0.0
+        if (qy > 0.0 and open_[jn, i] == 0.0) or (qy < 0.0 and open_[js, i] == 0.0):
+            qy = 0.0
+        proj = s_x * qx + s_y * qy
+        stress = coulomb.basal_stress(params, h, 0.0, g_n)  # Coulomb's stress does not depend on the speed
+        held = c * math.sqrt(qx * qx + qy * qy + proj * proj) <= w_b * dt * stress
+        at_rest = open_[jc, i] == 0.0 or h <= dry or (px[jc, i] == 0.0 and py[jc, i] == 0.0)
+        still[jc, i] = STILL if at_rest else (HELD if held else MOVING)
+
+
+@njit(cache=True, error_model="numpy")
 def _hold_face(crit, dn, still_1, still_2, o1, o2, p1, p2, u1, u2, t1, t2, f, fn, ft, chi):
     """Lock flag and fluxes of a face where friction decides them: (lock, f_m, f_n, f_t).
 
@@ -1163,9 +1205,17 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
         j = max(row, 1)  # (already >= 1: the max lets LLVM drop numba's wrap-around test at each index, see `_flux_row`)
         ca, cb = _cell_span(spans, box, j)
         ra, rb = _span(spans, SPAN_RING, j, max(i0 - 1, 1), min(i1 + 1, nx - 1))
+        # Coulomb without resting material (no step faces): the computed cells of the row on the branch-free
+        # path of `_still_row`, the ring cells below
+        common = law == COULOMB and not any_rest and cb > ca
+        if common:
+            _still_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, j, ca, cb, dt, dx, dy, g, curv, curv_force, params,
+                       dry)
         for col in range(ra, rb):
             i = max(col, 1)
             inside = i >= ca and i < cb
+            if common and inside:
+                continue
             step_w = step_e = step_s = step_n = False
             if any_rest and inside:
                 step_w = lx[j, i - 1] == STEP_NEW_RIGHT
