@@ -857,6 +857,22 @@ def _step_face(m, px, py, ux, uy, geo, jr, ir, ja, ia, dx, dy, kk, g, law, param
 
 
 @njit(cache=True, error_model="numpy")
+def _step_holds_row(m, px, py, px_a, py_a, w_a, w_b, ux, uy, geo, work, before, j, a, b, dt, dx, dy, g, curv,
+                    curv_force, law, params, dry, limiter, chi, kk, fresh):
+    """fresh[j, i] = `_step_holds` of the resting cells i = a..b-1 of row j (P = 0, open, h > h_dry). One call
+    per row: as a call per cell, with its twelve arrays, `_step_holds` cost about 300 ns more per cell (numba
+    counts the references of each array argument at each call), a third of the first step of a release, and
+    inlined into `hold_faces` it would add 20 s to the cold compile."""
+    j = max(j, 1)  # (already >= 1: the max lets LLVM drop numba's wrap-around test at each index, see `_flux_row`)
+    for col in range(a, b):
+        i = max(col, 1)
+        if (px[j, i] == 0.0 and py[j, i] == 0.0 and geo[GEO_OPEN, j, i] != 0.0
+                and geo[GEO_C, j, i] * m[j, i] > dry):
+            fresh[j, i] = _step_holds(m, px, py, px_a, py_a, w_a, w_b, ux, uy, geo, work, before, j, i, dt, dx, dy,
+                                      g, curv, curv_force, law, params, dry, limiter, chi, kk)
+
+
+@njit(inline="always", cache=True, error_model="numpy")
 def _step_holds(m, px, py, px_a, py_a, w_a, w_b, ux, uy, geo, work, before, j, i, dt, dx, dy, g, curv, curv_force,
                 law, params, dry, limiter, chi, kk):
     """1.0 where the resting cell (j, i) (P = 0, h > h_dry) can be a step in the bed for its neighbours in this
@@ -1161,12 +1177,8 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
     for row in prange(j0, j1 if any_rest else j0):
         j = max(row, 1)  # (already >= 1: the max lets LLVM drop numba's wrap-around test at each index, see `_flux_row`)
         ca, cb = _cell_span(spans, box, j)
-        for col in range(ca, cb):
-            i = max(col, 1)
-            if (px[j, i] == 0.0 and py[j, i] == 0.0 and open_[j, i] != 0.0
-                    and geo[GEO_C, j, i] * m[j, i] > dry):
-                fresh[j, i] = _step_holds(m, px, py, px_a, py_a, w_a, w_b, ux, uy, geo, work, step, j, i, dt, dx,
-                                          dy, g, curv, curv_force, law, params, dry, limiter, chi, kk)
+        _step_holds_row(m, px, py, px_a, py_a, w_a, w_b, ux, uy, geo, work, step, j, ca, cb, dt, dx, dy, g,
+                        curv, curv_force, law, params, dry, limiter, chi, kk, fresh)
     if any_rest:
         # copy the flags into W_STEP for the next stage (zero on the other cells of the box), and give the faces to
         # resting neighbours that friction holds as steps (`_step_holds`) and that are steps for the cell
