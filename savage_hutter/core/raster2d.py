@@ -116,7 +116,8 @@ from numba import njit, prange
 
 from .boundary1d import BC_INFLOW, BC_OUTFLOW, BC_PERIODIC, inflow_state
 from .friction_projection import project_momentum
-from .reconstruction import LIMITER_NONE, film_velocity, is_finite, limited_slope
+from .reconstruction import (LIMITER_MC, LIMITER_MINMOD, LIMITER_NONE, LIMITER_VAN_LEER, film_velocity, is_finite,
+                             limited_slope)
 from .riemann import hll_wave_speeds
 from ..friction import coulomb
 from ..friction.dispatch import COULOMB, basal_stress, static_stress
@@ -202,6 +203,13 @@ def _reconstruct_both(m_m, m_c, m_p, u_m, u_c, u_p, t_m, t_c, t_p, first, k_cell
     is p / m). The limited slopes serve both faces."""
     if limiter == LIMITER_NONE or first or m_c <= dry or m_m <= dry or m_p <= dry:
         return m_c, u_c, t_c, m_c, u_c, t_c
+    return _muscl(m_m, m_c, m_p, u_m, u_c, u_p, t_m, t_c, t_p, k_cell, limiter)
+
+
+@njit(inline="always", cache=True, error_model="numpy")
+def _muscl(m_m, m_c, m_p, u_m, u_c, u_p, t_m, t_c, t_p, k_cell, limiter):
+    """The MUSCL face values of `_reconstruct_both` (+n face, then -n face), where it does not fall back to
+    first order."""
     c_m = math.sqrt(k_cell * m_m)
     c_c = math.sqrt(k_cell * m_c)
     c_p = math.sqrt(k_cell * m_p)
@@ -554,6 +562,30 @@ def row_extent(m, box, first, last):
                 last[j] = i
 
 
+@njit(inline="always", cache=True, error_model="numpy")
+def _muscl_row(m_m, m_c, m_p, u_m, u_c, u_p, t_m, t_c, t_p, o_m, o_c, o_p, k_c, a, b, dry, plus_m, plus_u, plus_t,
+               minus_m, minus_u, minus_t, limiter):
+    """`_reconstruct_row` for a limiter other than none, without branches: `_muscl` of every cell, then the
+    first-order values (a closed neighbour, or a cell of the stencil no wetter than h_dry) and the zeros of
+    closed cells selected, as `_reconstruct_both` returns them."""
+    for kk in range(a, b):
+        k = np.uint64(kk)  # unsigned: no wrap-around test per access (see `_flux_row`)
+        mm = m_m[k]
+        mc = m_c[k]
+        mp = m_p[k]
+        uc = u_c[k]
+        tc = t_c[k]
+        pm, pu, pt, qm, qu, qt = _muscl(mm, mc, mp, u_m[k], uc, u_p[k], t_m[k], tc, t_p[k], k_c[k], limiter)
+        low = o_m[k] == 0.0 or o_p[k] == 0.0 or mc <= dry or mm <= dry or mp <= dry
+        closed = o_c[k] == 0.0
+        plus_m[k] = 0.0 if closed else (mc if low else pm)
+        plus_u[k] = 0.0 if closed else (uc if low else pu)
+        plus_t[k] = 0.0 if closed else (tc if low else pt)
+        minus_m[k] = 0.0 if closed else (mc if low else qm)
+        minus_u[k] = 0.0 if closed else (uc if low else qu)
+        minus_t[k] = 0.0 if closed else (tc if low else qt)
+
+
 @njit(cache=True, error_model="numpy")
 def _reconstruct_row(m_m, m_c, m_p, u_m, u_c, u_p, t_m, t_c, t_p, o_m, o_c, o_p, k_c, a, b, limiter, dry,
                      plus_m, plus_u, plus_t, minus_m, minus_u, minus_t):
@@ -562,6 +594,21 @@ def _reconstruct_row(m_m, m_c, m_p, u_m, u_c, u_p, t_m, t_c, t_p, o_m, o_c, o_p,
     goes to plus_*[k] and its -n face value to minus_*[k] (zeros where the cell is closed). Along x the views
     are one row shifted by a column, along y three rows. A function of its own, called by `compute_fluxes`
     for both directions: one compiled copy of the reconstruction instead of one per call site."""
+    # the limiter as a constant in each loop (its branches fold), and every cell's MUSCL values computed, the
+    # first-order and closed ones selected after: branch-free loops that vectorise (`compute_fluxes` at order 2
+    # 2.1x at 600 x 600)
+    if limiter == LIMITER_MINMOD:
+        _muscl_row(m_m, m_c, m_p, u_m, u_c, u_p, t_m, t_c, t_p, o_m, o_c, o_p, k_c, a, b, dry, plus_m, plus_u,
+                   plus_t, minus_m, minus_u, minus_t, LIMITER_MINMOD)
+        return
+    if limiter == LIMITER_VAN_LEER:
+        _muscl_row(m_m, m_c, m_p, u_m, u_c, u_p, t_m, t_c, t_p, o_m, o_c, o_p, k_c, a, b, dry, plus_m, plus_u,
+                   plus_t, minus_m, minus_u, minus_t, LIMITER_VAN_LEER)
+        return
+    if limiter == LIMITER_MC:
+        _muscl_row(m_m, m_c, m_p, u_m, u_c, u_p, t_m, t_c, t_p, o_m, o_c, o_p, k_c, a, b, dry, plus_m, plus_u,
+                   plus_t, minus_m, minus_u, minus_t, LIMITER_MC)
+        return
     for kk in range(a, b):
         k = np.uint64(kk)  # unsigned: no wrap-around test per access (see `_flux_row`)
         if o_c[k] != 0.0:
