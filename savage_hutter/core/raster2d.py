@@ -1690,6 +1690,38 @@ def _boundary_outflow(work, box, ny, nx, weight, budget, spans):
                 budget[NORTH] += weight * work[W_FYM, ny - NG - 1, i]
 
 
+@njit(cache=True, error_model="numpy")
+def _accept_row(m, px, py, m_new, px_new, py_new, geo, peaks, j, a, b, dry, threshold, time, kinetic):
+    """`_accept`'s per-cell work on the cells a..b-1 of row j, without branches, so that the loop vectorises:
+    the copy of the accepted state, the peaks (h_max; speed_max and arrival time where h exceeds the arrival
+    threshold: the speed of films at a flow's edge is not resolved and would dominate a hazard map) and
+    kinetic[i] = 1/2 m |V|^2 of the wet cells (m > 0; zero elsewhere)."""
+    jc = np.uint64(j)
+    for k in range(b - a):
+        i = np.uint64(a + k)  # unsigned: no wrap-around test per access (see `_flux_row`)
+        mm = m_new[jc, i]
+        qx = px_new[jc, i]
+        qy = py_new[jc, i]
+        m[jc, i] = mm
+        px[jc, i] = qx
+        py[jc, i] = qy
+        wet = mm > 0.0
+        h = geo[GEO_C, jc, i] * mm
+        ux = film_velocity(mm, qx, dry)
+        uy = film_velocity(mm, qy, dry)
+        proj = geo[GEO_SX, jc, i] * ux + geo[GEO_SY, jc, i] * uy
+        v2 = ux * ux + uy * uy + proj * proj
+        kinetic[i] = 0.5 * mm * v2 if wet else 0.0
+        h_max = peaks[PK_HMAX, jc, i]
+        peaks[PK_HMAX, jc, i] = h if wet and h > h_max else h_max
+        thick = wet and h > threshold
+        v = math.sqrt(v2)
+        v_max = peaks[PK_VMAX, jc, i]
+        peaks[PK_VMAX, jc, i] = v if thick and v > v_max else v_max
+        arrival = peaks[PK_ARRIVAL, jc, i]
+        peaks[PK_ARRIVAL, jc, i] = time if thick and arrival < 0.0 else arrival
+
+
 @njit(parallel=True, cache=True, error_model="numpy")
 def _accept(m, px, py, m_new, px_new, py_new, geo, peaks, box, par, time, row_stats, spans):
     """Copy the accepted state, update the peaks, and reduce the wet extent and kinetic energy per row.
@@ -1706,35 +1738,16 @@ def _accept(m, px, py, m_new, px_new, py_new, geo, peaks, box, par, time, row_st
         last = -1
         energy = 0.0
         ca, cb = _cell_span(spans, box, j)
+        kinetic = np.zeros(max(cb, 1))
+        if cb > ca:
+            _accept_row(m, px, py, m_new, px_new, py_new, geo, peaks, j, ca, cb, dry, threshold, time, kinetic)
         for col in range(ca, cb):
             i = max(col, 0)
-            mm = m_new[j, i]
-            qx = px_new[j, i]
-            qy = py_new[j, i]
-            m[j, i] = mm
-            px[j, i] = qx
-            py[j, i] = qy
-            if mm > 0.0:
+            if m_new[j, i] > 0.0:
                 if first < 0:
                     first = i
                 last = i
-                c = geo[GEO_C, j, i]
-                h = c * mm
-                ux = film_velocity(mm, qx, dry)
-                uy = film_velocity(mm, qy, dry)
-                proj = geo[GEO_SX, j, i] * ux + geo[GEO_SY, j, i] * uy
-                v2 = ux * ux + uy * uy + proj * proj
-                energy += 0.5 * mm * v2
-                if h > peaks[PK_HMAX, j, i]:
-                    peaks[PK_HMAX, j, i] = h
-                if h > threshold:
-                    # peak speed only where the flow is thicker than the arrival threshold: the speed of
-                    # films at a flow's edge is not resolved and would dominate a hazard map
-                    v = math.sqrt(v2)
-                    if v > peaks[PK_VMAX, j, i]:
-                        peaks[PK_VMAX, j, i] = v
-                    if peaks[PK_ARRIVAL, j, i] < 0.0:
-                        peaks[PK_ARRIVAL, j, i] = time
+            energy += kinetic[i]  # in column order, as one loop over the cells would sum (zero on the dry cells)
         row_stats[0, j] = first
         row_stats[1, j] = last
         row_stats[2, j] = energy
