@@ -773,18 +773,19 @@ def compute_fluxes(m, px, py, geo, work, box, par, ipar, law, params, speed_rows
 
 # ---------------------------------------------------------------------------------------------
 @njit(inline="always", cache=True, error_model="numpy")
-def _stage_momentum(px_a, py_a, w_a, w_b, px_b, py_b, work, geo, j, i, ux, uy, m_drive, rx, ry, dt, g, curv,
-                    curv_force):
-    """(Q_x, Q_y, g_n) of cell (j, i): the stage's momentum before the friction projection,
+def _stage_momentum(px_a, py_a, w_a, w_b, px_b, py_b, work, geo, j, i, js, iw, ux, uy, m_drive, rx, ry, dt, g,
+                    curv, curv_force):
+    """(Q_x, Q_y, g_n) of cell (j, i), whose south row is js = j - 1 and west column iw = i - 1 (given, so that
+    the row functions can pass unsigned indices): the stage's momentum before the friction projection,
 
         Q = w_a P_a + w_b (P_b - dt div F_P - dt m_drive c g_d s),   g_d = c (g + curv_force U^T H U),
 
     with the face fluxes of work (rx = dt/dx, ry = dt/dy; see `_momentum_of_faces`) and the normal gravity
-    g_n = c (g + curv U^T H U) (both clipped at 0). Shared by `stage_update` and the held test of
-    `_cell_still`."""
+    g_n = c (g + curv U^T H U) (both clipped at 0). Shared by `stage_update` (and its `_update_row`) and the
+    held test of `_cell_still` (and its `_still_row`)."""
     return _momentum_of_faces(px_a, py_a, w_a, w_b, px_b, py_b, geo, j, i, ux, uy, m_drive, rx, ry, dt, g, curv,
-                              curv_force, work[W_FXN, j, i - 1], work[W_FXN, j, i], work[W_FXT, j, i - 1],
-                              work[W_FXT, j, i], work[W_FYN, j - 1, i], work[W_FYN, j, i], work[W_FYT, j - 1, i],
+                              curv_force, work[W_FXN, j, iw], work[W_FXN, j, i], work[W_FXT, j, iw],
+                              work[W_FXT, j, i], work[W_FYN, js, i], work[W_FYN, j, i], work[W_FYT, js, i],
                               work[W_FYT, j, i])
 
 
@@ -910,7 +911,7 @@ def _step_holds_row(m, px, py, px_a, py_a, w_a, w_b, ux, uy, geo, work, before, 
     per row: as a call per cell, with its twelve arrays, `_step_holds` cost about 300 ns more per cell (numba
     counts the references of each array argument at each call), a third of the first step of a release, and
     inlined into `hold_faces` it would add 20 s to the cold compile."""
-    j = max(j, 1)  # (already >= 1: the max lets LLVM drop numba's wrap-around test at each index, see `_flux_row`)
+    j = max(j, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
     for col in range(a, b):
         i = max(col, 1)
         if (px[j, i] == 0.0 and py[j, i] == 0.0 and geo[GEO_OPEN, j, i] != 0.0
@@ -1023,8 +1024,8 @@ def _cell_still(m, px, py, px_a, py_a, w_a, w_b, ux_, uy_, geo, work, j, i, insi
     s_y = geo[GEO_SY, j, i]
     ux = ux_[j, i]
     uy = uy_[j, i]
-    qx, qy, g_n = _stage_momentum(px_a, py_a, w_a, w_b, px, py, work, geo, j, i, ux, uy, mm, dt / dx, dt / dy,
-                                  dt, g, curv, curv_force)
+    qx, qy, g_n = _stage_momentum(px_a, py_a, w_a, w_b, px, py, work, geo, j, i, j - 1, i - 1, ux, uy, mm, dt / dx,
+                                  dt / dy, dt, g, curv, curv_force)
     if (qx > 0.0 and (step_e or geo[GEO_OPEN, j, i + 1] == 0.0)) or (qx < 0.0 and (step_w or geo[GEO_OPEN, j, i - 1]
                                                                                        == 0.0)):
         qx = 0.0
@@ -1065,10 +1066,8 @@ def _still_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, j, a, b, dt, dx, dy, 
         s_y = geo[GEO_SY, jc, i]
         ux = uxb[jc, i]
         uy = uyb[jc, i]
-        qx, qy, g_n = _momentum_of_faces(px_a, py_a, w_a, w_b, px, py, geo, jc, i, ux, uy, mm, rx, ry, dt, g, curv,
-                                         curv_force, work[W_FXN, jc, iw], work[W_FXN, jc, i], work[W_FXT, jc, iw],
-                                         work[W_FXT, jc, i], work[W_FYN, js, i], work[W_FYN, jc, i],
-                                         work[W_FYT, js, i], work[W_FYT, jc, i])
+        qx, qy, g_n = _stage_momentum(px_a, py_a, w_a, w_b, px, py, work, geo, jc, i, js, iw, ux, uy, mm, rx, ry, dt,
+                                      g, curv, curv_force)
         if (qx > 0.0 and open_[jc, ie] == 0.0) or (qx < 0.0 and open_[jc, iw] == 0.0):
             qx = 0.0
         if (qy > 0.0 and open_[jn, i] == 0.0) or (qy < 0.0 and open_[js, i] == 0.0):
@@ -1163,7 +1162,7 @@ def _turn_row(lx, ly, fxm, fym, ux, uy, sx, sy, open_, planar, turn_x, turn_y, j
     the pairs of faces summed first, so that a mirrored or transposed stencil rounds alike. Cells whose four
     neighbours share their slope (W_PLANAR 1, found at the first visit, `_planar_flag`) are skipped. A row
     function, called by `hold_faces`: one compiled copy, one call per row."""
-    j = max(j, 1)  # (already >= 1: the max lets LLVM drop numba's wrap-around test at each index, see `_flux_row`)
+    j = max(j, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
     for col in range(a, b):
         i = max(col, 1)
         if open_[j, i] == 0.0:
@@ -1222,7 +1221,7 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
     step = work[W_STEP]
     fresh = work[W_STEP_ALT]
     for row in prange(j0, j1 if any_rest else j0):
-        j = max(row, 1)  # (already >= 1: the max lets LLVM drop numba's wrap-around test at each index, see `_flux_row`)
+        j = max(row, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
         ca, cb = _cell_span(spans, box, j)
         _step_holds_row(m, px, py, px_a, py_a, w_a, w_b, ux, uy, geo, work, step, j, ca, cb, dt, dx, dy, g,
                         curv, curv_force, law, params, dry, limiter, chi, kk, fresh)
@@ -1233,7 +1232,7 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
         # cell writes a step face (the resting side's `_cell_still` reads no fluxes, and a resting cell presses
         # only against thicker ones). A loop of its own: a call in the loop of the held test would slow it.
         for row in prange(j0, j1):
-            j = max(row, 1)  # (already >= 1: the max lets LLVM drop numba's wrap-around test at each index, see `_flux_row`)
+            j = max(row, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
             for col in range(i0, i1):
                 i = max(col, 1)
                 wet = open_[j, i] != 0.0 and geo[GEO_C, j, i] * m[j, i] > dry
@@ -1261,7 +1260,7 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
                     else:
                         fym[jf, if_], fyn[jf, if_], fyt[jf, if_], ly[jf, if_] = fm, fn, ft, mark
     for row in prange(max(j0 - 1, 1), min(j1 + 1, ny - 1)):
-        j = max(row, 1)  # (already >= 1: the max lets LLVM drop numba's wrap-around test at each index, see `_flux_row`)
+        j = max(row, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
         ca, cb = _cell_span(spans, box, j)
         ra, rb = _span(spans, SPAN_RING, j, max(i0 - 1, 1), min(i1 + 1, nx - 1))
         # Coulomb without resting material (no step faces): the computed cells of the row on the branch-free
@@ -1284,7 +1283,7 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
             still[j, i] = _cell_still(m, px, py, px_a, py_a, w_a, w_b, ux, uy, geo, work, j, i, inside, dt, dx, dy,
                                       g, curv, curv_force, law, params, dry, step_w, step_e, step_s, step_n)
     for row in prange(j0 - 1, j1):
-        j = max(row, 1)  # (already >= 1: the max lets LLVM drop numba's wrap-around test at each index, see `_flux_row`)
+        j = max(row, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
         ca, cb = _cell_span(spans, box, j)
         if j >= j0:
             for col in range(ca - 1, cb if cb > ca else ca - 1):
@@ -1339,12 +1338,12 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
 
 @njit(cache=True, error_model="numpy")
 def _update_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, a, b, rx, ry, dt, g, curv, curv_force,
-                level, tau, mu, coulomb, turn, dry, m_out, px_out, py_out, general):
+                level, tau, mu, turn, dry, m_out, px_out, py_out, general):
     """The common case of `stage_update` for the cells a..b-1 of row j, with the same arithmetic but without
-    branches, so that the loop vectorises (stage_update 2.1x at 600 x 600, order 1): an open cell that moves
-    (W_STILL MOVING) with its four faces unlocked, under Coulomb friction (`coulomb`) that does not stop it in
-    the stage, with no slope-break momentum (W_PLANAR 1, or `turn` false), thicker than 10^4 h_dry after the
-    stage, with h >= 0 and a finite state that still moves. It writes (m, px, py)_out as `stage_update` does
+    branches, so that the loop vectorises (stage_update 2.1x at 600 x 600, order 1): in a Coulomb run
+    (friction coefficient mu), an open cell that moves (W_STILL MOVING) with its four faces unlocked, which
+    friction does not stop in the stage, with no slope-break momentum (W_PLANAR 1, or `turn` false), thicker
+    than 10^4 h_dry after the stage, with h >= 0 and a finite state that still moves. It writes (m, px, py)_out as `stage_update` does
     and general[i] = 0 for these cells, else 1: `stage_update` computes those on its general path, which
     overwrites the outputs (and counts the resting and the bad cells; a common cell is neither)."""
     lx = work[W_LX]
@@ -1372,11 +1371,8 @@ def _update_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, a, b, 
         c = geo[GEO_C, jc, i]
         s_x = geo[GEO_SX, jc, i]
         s_y = geo[GEO_SY, jc, i]
-        qx, qy, g_n = _momentum_of_faces(px_a, py_a, w_a, w_b, px_b, py_b, geo, jc, i, uxb[jc, i], uyb[jc, i],
-                                         m_src, rx, ry, dt, g, curv, curv_force, work[W_FXN, jc, iw],
-                                         work[W_FXN, jc, i], work[W_FXT, jc, iw], work[W_FXT, jc, i],
-                                         work[W_FYN, js, i], work[W_FYN, jc, i], work[W_FYT, js, i],
-                                         work[W_FYT, jc, i])
+        qx, qy, g_n = _stage_momentum(px_a, py_a, w_a, w_b, px_b, py_b, work, geo, jc, i, js, iw, uxb[jc, i],
+                                      uyb[jc, i], m_src, rx, ry, dt, g, curv, curv_force)
         proj = s_x * qx + s_y * qy
         q_mag = math.sqrt(qx * qx + qy * qy + proj * proj)
         target = c * q_mag
@@ -1386,7 +1382,7 @@ def _update_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, a, b, 
         qy_new = qy * ratio
         common = (geo[GEO_OPEN, jc, i] != 0.0 and m_stage >= 0.0 and still[jc, i] == MOVING
                   and lx[jc, iw] == 0.0 and lx[jc, i] == 0.0 and ly[js, i] == 0.0 and ly[jc, i] == 0.0
-                  and coulomb and (not turn or planar[jc, i] == 1.0) and q_mag > 0.0 and s_new >= 0.0
+                  and (not turn or planar[jc, i] == 1.0) and q_mag > 0.0 and s_new >= 0.0
                   and m_src > 0.0 and m_new * c > dry and m_new * c >= 1e4 * dry and m_new >= 0.0
                   and (qx_new != 0.0 or qy_new != 0.0)
                   and is_finite(m_new) and is_finite(qx_new) and is_finite(qy_new))
@@ -1433,7 +1429,7 @@ def stage_update(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, dt, geo, work, box,
     uyb = work[W_UY]
     still = work[W_STILL]
     for row in prange(j0, j1):
-        j = max(row, 1)  # (already >= 1: the max lets LLVM drop numba's wrap-around test at each index, see `_flux_row`)
+        j = max(row, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
         bad = 0
         resting = 0
         ca, cb = _cell_span(spans, box, j)
@@ -1442,7 +1438,7 @@ def stage_update(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, dt, geo, work, box,
         general = np.ones(rb, dtype=np.int8)
         if cb > ca and law == COULOMB:
             _update_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, ca, cb, rx, ry, dt, g, curv,
-                        curv_force, level, tau, params[0], law == COULOMB, turn, dry, m_out, px_out, py_out, general)
+                        curv_force, level, tau, params[0], turn, dry, m_out, px_out, py_out, general)
         for col in range(ra, rb):
             i = max(col, 1)
             if general[i] == 0:
@@ -1481,8 +1477,8 @@ def stage_update(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, dt, geo, work, box,
                 qy = 0.0
                 g_n = 0.0
             else:
-                qx, qy, g_n = _stage_momentum(px_a, py_a, w_a, w_b, px_b, py_b, work, geo, j, i, uxb[j, i],
-                                              uyb[j, i], m_src, rx, ry, dt, g, curv, curv_force)
+                qx, qy, g_n = _stage_momentum(px_a, py_a, w_a, w_b, px_b, py_b, work, geo, j, i, j - 1, i - 1,
+                                              uxb[j, i], uyb[j, i], m_src, rx, ry, dt, g, curv, curv_force)
                 if turn and work[W_PLANAR, j, i] != 1.0:
                     qx += w_b * work[W_TX, j, i]
                     qy += w_b * work[W_TY, j, i]
@@ -1733,7 +1729,7 @@ def _accept(m, px, py, m_new, px_new, py_new, geo, peaks, box, par, time, row_st
     dry = par[P_DRY]
     threshold = par[P_ARRIVE]
     for row in prange(j0, j1):
-        j = max(row, 0)  # (already >= 0: the max lets LLVM drop numba's wrap-around test at each index, see `_flux_row`)
+        j = max(row, 0)  # (>= 0 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
         first = -1
         last = -1
         energy = 0.0
