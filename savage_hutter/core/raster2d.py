@@ -153,9 +153,12 @@ GEO_ROWS = 13
 # 0 not known yet (`hold_faces` fills it the first time it meets the cell; the bed does not change)
 # W_STEP: 1 on the cells at rest that friction holds as a step in the bed for their neighbours in this stage
 # (`_step_holds`, which reads the flags of the stage before), else 0; W_STEP_ALT: its scratch plane
+# W_CRIT_X, W_DRIVE_X / W_CRIT_Y, W_DRIVE_Y: the static criterion of the x- / y-faces of the stage's state and the
+# normal component of its driving (`_criterion_row`; filled by `hold_faces` over the box in a state with resting
+# material, and per face where it needs one otherwise)
 (W_M1, W_PX1, W_PY1, W_M2, W_PX2, W_PY2, W_FXM, W_FXN, W_FXT, W_FYM, W_FYN, W_FYT, W_LX, W_LY, W_UX,
- W_UY, W_STILL, W_TX, W_TY, W_PLANAR, W_STEP, W_STEP_ALT) = range(22)
-WORK_ROWS = 22
+ W_UY, W_STILL, W_TX, W_TY, W_PLANAR, W_STEP, W_STEP_ALT, W_CRIT_X, W_DRIVE_X, W_CRIT_Y, W_DRIVE_Y) = range(26)
+WORK_ROWS = 26
 MOVING, STILL, HELD = 0.0, 1.0, 2.0  # the cell flags of W_STILL
 # values of the lock planes W_LX / W_LY besides 0 (open) and 1 (locked): a step face (`_step_face`) whose
 # pressed cell is on the left (-) / right (+) side, as `hold_faces` marks it (STEP_NEW_*) and as it leaves it for
@@ -250,7 +253,7 @@ def _face_coefficients(o1, o2, sn1, st1, sn2, st2, kg):
     return a_nn * kg * cf * cf, a_nt * 0.25 * kg * cf * cf
 
 
-@njit(cache=True, error_model="numpy")
+@njit(inline="always", cache=True, error_model="numpy")
 def _lock(h1, h2, gradn, gradt, o1, o2, wall_tp, wall_tm, sn1, st1, sn2, st2, k, g, law, params, dry):
     """(1.0 if friction holds the resting material on both sides of a face (see module docstring), else 0.0;
     the normal component of the driving acceleration D).
@@ -314,7 +317,7 @@ def _thick(m, geo, j, i, jc, ic):
     return geo[GEO_C, jc, ic] * m[jc, ic]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(inline="always", cache=True, error_model="numpy")
 def _criterion_x(m, geo, j, i, dx, dy, kk, g, law, params, dry):
     """(1.0 if the static criterion of `_lock` holds at x-face (j, i), else 0.0; the normal driving)."""
     open_ = geo[GEO_OPEN]
@@ -338,7 +341,7 @@ def _criterion_x(m, geo, j, i, dx, dy, kk, g, law, params, dry):
                  geo[GEO_SX, j, i + 1], geo[GEO_SY, j, i + 1], kk, g, law, params, dry)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(inline="always", cache=True, error_model="numpy")
 def _criterion_y(m, geo, j, i, dx, dy, kk, g, law, params, dry):
     """(1.0 if the static criterion of `_lock` holds at y-face (j, i), else 0.0; the normal driving)."""
     open_ = geo[GEO_OPEN]
@@ -363,15 +366,26 @@ def _criterion_y(m, geo, j, i, dx, dy, kk, g, law, params, dry):
 
 
 @njit(cache=True, error_model="numpy")
-def _face_criterion(m, geo, j, i, y_face, dx, dy, kk, g, law, params, dry):
-    """`_criterion_y` at y-face (j, i) if y_face, else `_criterion_x` at x-face (j, i): one compiled function for
-    every call site (it runs only at faces next to material that does not move). Not inlined, nor are the two
-    and `_lock` inlined into it: as one inlined chain the criterion costs 47 ns per face instead of 84, and the
-    first step of a release (where every face needs it) 15 % less, but the cold compile takes 14 s longer, and
-    inlined at the four call sites, 47 s longer."""
+def _criterion_row(m, geo, work, j, a, b, y_face, dx, dy, kk, g, law, params, dry):
+    """`_criterion_y` of the y-faces (j, a..b-1) if y_face, else `_criterion_x` of the x-faces (j, a..b-1), into
+    work[W_CRIT_Y], work[W_DRIVE_Y] / work[W_CRIT_X], work[W_DRIVE_X]. One compiled function for every use:
+    `hold_faces` calls it per row over the box in a state with resting material, where `_step_holds`, the step
+    faces and the held test need the criterion at nearly every face (as a per-face call with its arrays it cost
+    about 85 ns a face, a third of the first step of a release), and per face at the faces of held cells
+    otherwise (a flow that moves everywhere needs none)."""
+    j = max(j, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
     if y_face:
-        return _criterion_y(m, geo, j, i, dx, dy, kk, g, law, params, dry)
-    return _criterion_x(m, geo, j, i, dx, dy, kk, g, law, params, dry)
+        crit_plane = work[W_CRIT_Y]
+        drive_plane = work[W_DRIVE_Y]
+        for col in range(a, b):
+            i = max(col, 1)
+            crit_plane[j, i], drive_plane[j, i] = _criterion_y(m, geo, j, i, dx, dy, kk, g, law, params, dry)
+    else:
+        crit_plane = work[W_CRIT_X]
+        drive_plane = work[W_DRIVE_X]
+        for col in range(a, b):
+            i = max(col, 1)
+            crit_plane[j, i], drive_plane[j, i] = _criterion_x(m, geo, j, i, dx, dy, kk, g, law, params, dry)
 
 
 @njit(cache=True, error_model="numpy")
@@ -851,7 +865,7 @@ def _turn_inflow(f, ux, uy, sx_d, sy_d, sx, sy):
 
 
 @njit(inline="always", cache=True, error_model="numpy")
-def _step_face(m, px, py, ux, uy, geo, jr, ir, ja, ia, dx, dy, kk, g, law, params, dry, limiter, chi):
+def _step_face(m, px, py, ux, uy, geo, work, jr, ir, ja, ia, dry, limiter, chi):
     """(applies, f_m, f_n, f_t): is the face between cell A = (ja, ia) and its neighbour R = (jr, ir) a step
     face, and its flux.
 
@@ -890,7 +904,8 @@ def _step_face(m, px, py, ux, uy, geo, jr, ir, ja, ia, dx, dy, kk, g, law, param
     u_in = (ux[ja, ia] if x_face else uy[ja, ia]) * (1.0 if a_left else -1.0)
     if u_in > 0.0 and u_in * u_in > 2.0 * k_face * (m_r - m_a):
         return False, 0.0, 0.0, 0.0
-    crit, dn = _face_criterion(m, geo, jf, if_, not x_face, dx, dy, kk, g, law, params, dry)
+    crit = work[W_CRIT_X, jf, if_] if x_face else work[W_CRIT_Y, jf, if_]
+    dn = work[W_DRIVE_X, jf, if_] if x_face else work[W_DRIVE_Y, jf, if_]
     if crit == 0.0 and (dn < 0.0 if a_left else dn > 0.0):
         return False, 0.0, 0.0, 0.0
     p_coef = geo[GEO_FXP, jf, if_] if x_face else geo[GEO_FYP, jf, if_]
@@ -906,7 +921,7 @@ def _step_face(m, px, py, ux, uy, geo, jr, ir, ja, ia, dx, dy, kk, g, law, param
 
 @njit(cache=True, error_model="numpy")
 def _step_holds_row(m, px, py, px_a, py_a, w_a, w_b, ux, uy, geo, work, before, j, a, b, dt, dx, dy, g, curv,
-                    curv_force, law, params, dry, limiter, chi, kk, fresh):
+                    curv_force, law, params, dry, limiter, chi, fresh):
     """fresh[j, i] = `_step_holds` of the resting cells i = a..b-1 of row j (P = 0, open, h > h_dry). One call
     per row: as a call per cell, with its twelve arrays, `_step_holds` cost about 300 ns more per cell (numba
     counts the references of each array argument at each call), a third of the first step of a release, and
@@ -917,12 +932,12 @@ def _step_holds_row(m, px, py, px_a, py_a, w_a, w_b, ux, uy, geo, work, before, 
         if (px[j, i] == 0.0 and py[j, i] == 0.0 and geo[GEO_OPEN, j, i] != 0.0
                 and geo[GEO_C, j, i] * m[j, i] > dry):
             fresh[j, i] = _step_holds(m, px, py, px_a, py_a, w_a, w_b, ux, uy, geo, work, before, j, i, dt, dx, dy,
-                                      g, curv, curv_force, law, params, dry, limiter, chi, kk)
+                                      g, curv, curv_force, law, params, dry, limiter, chi)
 
 
 @njit(inline="always", cache=True, error_model="numpy")
 def _step_holds(m, px, py, px_a, py_a, w_a, w_b, ux, uy, geo, work, before, j, i, dt, dx, dy, g, curv, curv_force,
-                law, params, dry, limiter, chi, kk):
+                law, params, dry, limiter, chi):
     """1.0 where the resting cell (j, i) (P = 0, h > h_dry) can be a step in the bed for its neighbours in this
     stage (`_step_face`): friction holds it when its faces to the neighbours that would press against it, and
     the faces to the thicker resting neighbours it would press against, carry the step fluxes, and the walls
@@ -957,8 +972,7 @@ def _step_holds(m, px, py, px_a, py_a, w_a, w_b, ux, uy, geo, work, before, j, i
                 jr, ir, ja, ia = jn, in_, j, i
             else:
                 break
-            ok, _, fn, ft = _step_face(m, px, py, ux, uy, geo, jr, ir, ja, ia, dx, dy, kk, g, law, params, dry,
-                                       limiter, chi)
+            ok, _, fn, ft = _step_face(m, px, py, ux, uy, geo, work, jr, ir, ja, ia, dry, limiter, chi)
             if ok:
                 break
         if not ok:
@@ -1220,11 +1234,21 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
     # (`_step_holds`, from the flags of the stage before in W_STEP) into W_STEP_ALT (valid on resting cells only)
     step = work[W_STEP]
     fresh = work[W_STEP_ALT]
+    # with any_rest: the static criterion of every face of the box that the held test below visits (the same
+    # ranges), for it, `_step_holds` and the step faces (`_criterion_row`)
+    for row in prange(j0 - 1, j1 if any_rest else j0 - 1):
+        j = max(row, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
+        ca, cb = _cell_span(spans, box, j)
+        if j >= j0 and cb > ca:
+            _criterion_row(m, geo, work, j, ca - 1, cb, False, dx, dy, kk, g, law, params, dry)
+        na, nb = _cell_span(spans, box, j + 1)
+        ya, yb = _hull(ca, cb, na, nb, na, nb)
+        _criterion_row(m, geo, work, j, ya, yb, True, dx, dy, kk, g, law, params, dry)
     for row in prange(j0, j1 if any_rest else j0):
         j = max(row, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
         ca, cb = _cell_span(spans, box, j)
         _step_holds_row(m, px, py, px_a, py_a, w_a, w_b, ux, uy, geo, work, step, j, ca, cb, dt, dx, dy, g,
-                        curv, curv_force, law, params, dry, limiter, chi, kk, fresh)
+                        curv, curv_force, law, params, dry, limiter, chi, fresh)
     if any_rest:
         # copy the flags into W_STEP for the next stage (zero on the other cells of the box), and give the faces to
         # resting neighbours that friction holds as steps (`_step_holds`) and that are steps for the cell
@@ -1247,8 +1271,7 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
                     in_ = i + (1 if side == 1 else (-1 if side == 0 else 0))
                     if px[jn, in_] != 0.0 or py[jn, in_] != 0.0 or fresh[jn, in_] == 0.0:
                         continue
-                    ok, fm, fn, ft = _step_face(m, px, py, ux, uy, geo, jn, in_, j, i, dx, dy, kk, g, law, params,
-                                                dry, limiter, chi)
+                    ok, fm, fn, ft = _step_face(m, px, py, ux, uy, geo, work, jn, in_, j, i, dry, limiter, chi)
                     if not ok:
                         continue
                     # the face, and the side of it the pressed cell is on
@@ -1301,7 +1324,10 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
                 if _dry_face(m, geo, j, i, j, i + 1, dry):
                     lx[j, i] = 1.0
                     continue
-                crit, dn = _face_criterion(m, geo, j, i, False, dx, dy, kk, g, law, params, dry)
+                if not any_rest:
+                    _criterion_row(m, geo, work, j, i, i + 1, False, dx, dy, kk, g, law, params, dry)
+                crit = work[W_CRIT_X, j, i]
+                dn = work[W_DRIVE_X, j, i]
                 lx[j, i], fxm[j, i], fxn[j, i], fxt[j, i] = _hold_face(
                     crit, dn, s1, s2, open_[j, i], open_[j, i + 1], px[j, i], px[j, i + 1],
                     ux[j, i], ux[j, i + 1], uy[j, i], uy[j, i + 1], f, fxn[j, i], fxt[j, i], chi)
@@ -1322,7 +1348,10 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
             if _dry_face(m, geo, j, i, j + 1, i, dry):
                 ly[j, i] = 1.0
                 continue
-            crit, dn = _face_criterion(m, geo, j, i, True, dx, dy, kk, g, law, params, dry)
+            if not any_rest:
+                _criterion_row(m, geo, work, j, i, i + 1, True, dx, dy, kk, g, law, params, dry)
+            crit = work[W_CRIT_Y, j, i]
+            dn = work[W_DRIVE_Y, j, i]
             ly[j, i], fym[j, i], fyn[j, i], fyt[j, i] = _hold_face(
                 crit, dn, s1, s2, open_[j, i], open_[j + 1, i], py[j, i], py[j + 1, i],
                 uy[j, i], uy[j + 1, i], ux[j, i], ux[j + 1, i], f, fyn[j, i], fyt[j, i], chi)
