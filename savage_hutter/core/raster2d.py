@@ -116,6 +116,7 @@ from numba import njit, prange
 
 from .boundary1d import BC_INFLOW, BC_OUTFLOW, BC_PERIODIC, inflow_state
 from .friction_projection import project_momentum
+from .jit_options import KERNEL, NO_NRT
 from .reconstruction import (LIMITER_MC, LIMITER_MINMOD, LIMITER_NONE, LIMITER_VAN_LEER, film_velocity, is_finite,
                              limited_slope)
 from .riemann import hll_wave_speeds
@@ -154,8 +155,8 @@ GEO_ROWS = 13
 # W_STEP: 1 on the cells at rest that friction holds as a step in the bed for their neighbours in this stage
 # (`_step_holds`, which reads the flags of the stage before), else 0; W_STEP_ALT: its scratch plane
 # W_CRIT_X, W_DRIVE_X / W_CRIT_Y, W_DRIVE_Y: the static criterion of the x- / y-faces of the stage's state and the
-# normal component of its driving (`_criterion_row`; filled by `hold_faces` over the box in a state with resting
-# material, and per face where it needs one otherwise)
+# normal component of its driving, at the faces with a resting cell on a side (`_rest_criteria_row`; filled by
+# `hold_faces` in a state with resting material, valid in the stage only)
 (W_M1, W_PX1, W_PY1, W_M2, W_PX2, W_PY2, W_FXM, W_FXN, W_FXT, W_FYM, W_FYN, W_FYT, W_LX, W_LY, W_UX,
  W_UY, W_STILL, W_TX, W_TY, W_PLANAR, W_STEP, W_STEP_ALT, W_CRIT_X, W_DRIVE_X, W_CRIT_Y, W_DRIVE_Y) = range(26)
 WORK_ROWS = 26
@@ -365,30 +366,47 @@ def _criterion_y(m, geo, j, i, dx, dy, kk, g, law, params, dry):
                  geo[GEO_SY, j + 1, i], geo[GEO_SX, j + 1, i], kk, g, law, params, dry)
 
 
-@njit(cache=True, error_model="numpy")
-def _criterion_row(m, geo, work, j, a, b, y_face, dx, dy, kk, g, law, params, dry):
-    """`_criterion_y` of the y-faces (j, a..b-1) if y_face, else `_criterion_x` of the x-faces (j, a..b-1), into
-    work[W_CRIT_Y], work[W_DRIVE_Y] / work[W_CRIT_X], work[W_DRIVE_X]. One compiled function for every use:
-    `hold_faces` calls it per row over the box in a state with resting material, where `_step_holds`, the step
-    faces and the held test need the criterion at nearly every face (as a per-face call with its arrays it cost
-    about 85 ns a face, a third of the first step of a release), and per face at the faces of held cells
-    otherwise (a flow that moves everywhere needs none)."""
+@njit(inline="always", cache=True, error_model="numpy")
+def _resting(m, px, py, geo, j, i, dry):
+    """True where cell (j, i) is open, thicker than h_dry and at rest (P = 0): the cells `_step_holds` tests."""
+    return px[j, i] == 0.0 and py[j, i] == 0.0 and geo[GEO_OPEN, j, i] != 0.0 and geo[GEO_C, j, i] * m[j, i] > dry
+
+
+@njit(**NO_NRT)
+def _face_criterion(m, geo, j, i, y_face, dx, dy, kk, g, law, params, dry):
+    """`_criterion_y` at y-face (j, i) if y_face, else `_criterion_x` at x-face (j, i): the static criterion of a
+    face where `hold_faces` needs one and `_rest_criteria_row` did not compute it (faces with no resting cell on
+    either side: the front of a flow, held cells). Compiled once; the two and `_lock` are inlined into it."""
+    if y_face:
+        return _criterion_y(m, geo, j, i, dx, dy, kk, g, law, params, dry)
+    return _criterion_x(m, geo, j, i, dx, dy, kk, g, law, params, dry)
+
+
+@njit(**NO_NRT)
+def _rest_criteria_row(m, px, py, geo, work, j, a, b, y_face, dx, dy, kk, g, law, params, dry):
+    """`_criterion_y` of the y-faces (j, a..b-1) if y_face, else `_criterion_x` of the x-faces (j, a..b-1), at
+    the faces with a resting cell (`_resting`) on a side, into work[W_CRIT_Y], work[W_DRIVE_Y] / work[W_CRIT_X],
+    work[W_DRIVE_X]: for `_step_holds`, the step faces and the held test of `hold_faces`, which in a state with
+    resting material reads them there. One call per row: as a call per face, with its arrays, the criterion cost
+    about 85 ns a face, a third of the first step of a release."""
     j = max(j, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
     if y_face:
         crit_plane = work[W_CRIT_Y]
         drive_plane = work[W_DRIVE_Y]
         for col in range(a, b):
             i = max(col, 1)
-            crit_plane[j, i], drive_plane[j, i] = _criterion_y(m, geo, j, i, dx, dy, kk, g, law, params, dry)
+            if _resting(m, px, py, geo, j, i, dry) or _resting(m, px, py, geo, j + 1, i, dry):
+                crit_plane[j, i], drive_plane[j, i] = _criterion_y(m, geo, j, i, dx, dy, kk, g, law, params, dry)
     else:
         crit_plane = work[W_CRIT_X]
         drive_plane = work[W_DRIVE_X]
         for col in range(a, b):
             i = max(col, 1)
-            crit_plane[j, i], drive_plane[j, i] = _criterion_x(m, geo, j, i, dx, dy, kk, g, law, params, dry)
+            if _resting(m, px, py, geo, j, i, dry) or _resting(m, px, py, geo, j, i + 1, dry):
+                crit_plane[j, i], drive_plane[j, i] = _criterion_x(m, geo, j, i, dx, dy, kk, g, law, params, dry)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**NO_NRT)
 def _reconstruct_cell(m, ux, uy, geo, j, i, y_dir, limiter, dry):
     """`_reconstruct_both` of cell (j, i) along y if y_dir, else along x, from its own neighbours, as in
     `compute_fluxes` (for the step faces of `hold_faces`; one compiled function for every call site)."""
@@ -455,7 +473,7 @@ def _flux_select(ml, ul, tl, mr, ur, tr, m1, m2, o1, o2, k_face, p_coef, chi):
     return fm, fn, ft, speed
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**KERNEL)
 def _flux_row(ml, ul, tl, mr, ur, tr, m1, m2, o1, o2, kf, pf, fm_out, fn_out, ft_out, speed, a, b, shift, chi):
     """Fluxes of the faces a..b-1 of one row: face i between the left state (ml, ul, tl)[i] (cell m1[i], open
     o1[i]) and the right state (mr, ur, tr)[i + shift] (cell m2[i + shift], open o2[i + shift]), face
@@ -474,7 +492,7 @@ def _flux_row(ml, ul, tl, mr, ur, tr, m1, m2, o1, o2, kf, pf, fm_out, fn_out, ft
         speed[i] = sp
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**KERNEL)
 def _film_row(m, p, q, up, uq, a, b, dry):
     """up[i], uq[i] = film velocities of (m, p)[i], (m, q)[i] for i in a..b-1 (`film_velocity` with selects:
     the same arithmetic, vectorisable)."""
@@ -525,7 +543,7 @@ def _hull(a1, b1, a2, b2, a3, b3):
     return a, b
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**NO_NRT)
 def set_spans(spans, first, last, rows_lo, rows_hi, box, ipar, ny, nx):
     """The columns each pass computes per row, from the wet extent of the rows rows_lo..rows_hi-1 (first[j],
     last[j]: first and last column with m > 0, or -1): span k (0, 1, 2: SPAN_CELLS, SPAN_RING, SPAN_READ) of
@@ -563,7 +581,7 @@ def set_spans(spans, first, last, rows_lo, rows_hi, box, ipar, ny, nx):
                 spans[2 * k + 1, j] = min(nx, b + r + 1)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**NO_NRT)
 def row_extent(m, box, first, last):
     """first[j], last[j]: the first and last column of row j of the box with m > 0 (or -1)."""
     for j in range(box[0], box[1]):
@@ -600,7 +618,7 @@ def _muscl_row(m_m, m_c, m_p, u_m, u_c, u_p, t_m, t_c, t_p, o_m, o_c, o_p, k_c, 
         minus_t[k] = 0.0 if closed else (tc if low else qt)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**KERNEL)
 def _reconstruct_row(m_m, m_c, m_p, u_m, u_c, u_p, t_m, t_c, t_p, o_m, o_c, o_p, k_c, a, b, limiter, dry,
                      plus_m, plus_u, plus_t, minus_m, minus_u, minus_t):
     """`_reconstruct_both` of the cells a..b-1 of a row: cell k has the state (m, u_n, u_t)_c[k], its -n and +n
@@ -919,7 +937,7 @@ def _step_face(m, px, py, ux, uy, geo, work, jr, ir, ja, ia, dry, limiter, chi):
     return True, fm, fn, ft
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**NO_NRT)
 def _step_holds_row(m, px, py, px_a, py_a, w_a, w_b, ux, uy, geo, work, before, j, a, b, dt, dx, dy, g, curv,
                     curv_force, law, params, dry, limiter, chi, fresh):
     """fresh[j, i] = `_step_holds` of the resting cells i = a..b-1 of row j (P = 0, open, h > h_dry). One call
@@ -929,8 +947,7 @@ def _step_holds_row(m, px, py, px_a, py_a, w_a, w_b, ux, uy, geo, work, before, 
     j = max(j, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
     for col in range(a, b):
         i = max(col, 1)
-        if (px[j, i] == 0.0 and py[j, i] == 0.0 and geo[GEO_OPEN, j, i] != 0.0
-                and geo[GEO_C, j, i] * m[j, i] > dry):
+        if _resting(m, px, py, geo, j, i, dry):
             fresh[j, i] = _step_holds(m, px, py, px_a, py_a, w_a, w_b, ux, uy, geo, work, before, j, i, dt, dx, dy,
                                       g, curv, curv_force, law, params, dry, limiter, chi)
 
@@ -1054,7 +1071,7 @@ def _cell_still(m, px, py, px_a, py_a, w_a, w_b, ux_, uy_, geo, work, j, i, insi
     return MOVING
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**KERNEL)
 def _still_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, j, a, b, dt, dx, dy, g, curv, curv_force, params, dry):
     """`_cell_still` of the computed cells a..b-1 of row j into work[W_STILL], for Coulomb friction and no step
     faces (a state without resting material), with the same arithmetic but without branches, so that the loop
@@ -1093,7 +1110,7 @@ def _still_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, j, a, b, dt, dx, dy, 
         still[jc, i] = STILL if at_rest else (HELD if held else MOVING)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**NO_NRT)
 def _hold_face(crit, dn, still_1, still_2, o1, o2, p1, p2, u1, u2, t1, t2, f, fn, ft, chi):
     """Lock flag and fluxes of a face where friction decides them: (lock, f_m, f_n, f_t).
 
@@ -1156,7 +1173,7 @@ def _dry_face(m, geo, j1, i1, j2, i2, dry):
     return _thick(m, geo, j1, i1, j2, i2) <= dry and _thick(m, geo, j2, i2, j1, i1) <= dry
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**NO_NRT)
 def _planar_flag(sx, sy, j, i):
     """W_PLANAR of cell (j, i): 1.0 if its four neighbours share its slope (`_same_slope`), else 2.0 (all four are
     inside the geometry's halo)."""
@@ -1169,7 +1186,7 @@ def _planar_flag(sx, sy, j, i):
     return 1.0 if same else 2.0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**KERNEL)
 def _turn_row(lx, ly, fxm, fym, ux, uy, sx, sy, open_, planar, turn_x, turn_y, j, a, b, rx, ry, chi):
     """The slope-break momentum (x, y) over w_b of the cells a..b-1 of row j in a stage, into turn_x / turn_y:
     `_turn_inflow` of the mass fluxes of each cell's four faces (`_cell_mass_fluxes`; rx = dt/dx, ry = dt/dy),
@@ -1198,6 +1215,117 @@ def _turn_row(lx, ly, fxm, fym, ux, uy, sx, sy, open_, planar, turn_x, turn_y, j
         turn_y[j, i] = chi * (rx * (wy + ey) + ry * (tsy + tny))
 
 
+@njit(**NO_NRT)
+def _still_cells_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, j, a, b, ca, cb, skip_inside, any_rest, dt, dx, dy, g,
+                     curv, curv_force, law, params, dry):
+    """`_cell_still` of the cells a..b-1 of row j into work[W_STILL] (the computed cells ca..cb-1 and the ring
+    around them; with skip_inside, only the ring, `_still_row` having done the others), with the step faces
+    marked in this stage (STEP_NEW_*) as walls where any_rest. One call per row."""
+    j = max(j, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
+    still = work[W_STILL]
+    lx = work[W_LX]
+    ly = work[W_LY]
+    for col in range(a, b):
+        i = max(col, 1)
+        inside = i >= ca and i < cb
+        if skip_inside and inside:
+            continue
+        step_w = step_e = step_s = step_n = False
+        if any_rest and inside:
+            step_w = lx[j, i - 1] == STEP_NEW_RIGHT
+            step_e = lx[j, i] == STEP_NEW_LEFT
+            step_s = ly[j - 1, i] == STEP_NEW_RIGHT
+            step_n = ly[j, i] == STEP_NEW_LEFT
+        still[j, i] = _cell_still(m, px, py, px_a, py_a, w_a, w_b, work[W_UX], work[W_UY], geo, work, j, i, inside,
+                                  dt, dx, dy, g, curv, curv_force, law, params, dry, step_w, step_e, step_s, step_n)
+
+
+@njit(**NO_NRT)
+def _step_faces_row(m, px, py, geo, work, j, a, b, dry, limiter, chi):
+    """For the cells a..b-1 of row j in a state with resting material (`hold_faces`): the step flag of each
+    resting cell (`_resting`) copied from work[W_STEP_ALT] (`_step_holds`) into work[W_STEP] (zero on the other
+    cells), and at each face of a wet cell to a resting neighbour whose flag is set and that is a step for it
+    (`_step_face`), the wall flux and the mark STEP_NEW_LEFT / STEP_NEW_RIGHT (the side of the pressed cell) in
+    the lock plane. One call per row."""
+    j = max(j, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
+    open_ = geo[GEO_OPEN]
+    step = work[W_STEP]
+    fresh = work[W_STEP_ALT]
+    ux = work[W_UX]
+    uy = work[W_UY]
+    for col in range(a, b):
+        i = max(col, 1)
+        wet = open_[j, i] != 0.0 and geo[GEO_C, j, i] * m[j, i] > dry
+        if wet and px[j, i] == 0.0 and py[j, i] == 0.0:
+            step[j, i] = fresh[j, i]
+        elif step[j, i] != 0.0:
+            step[j, i] = 0.0
+        if not wet:
+            continue
+        for side in range(4):  # west, east, south, north
+            jn = j + (1 if side == 3 else (-1 if side == 2 else 0))
+            in_ = i + (1 if side == 1 else (-1 if side == 0 else 0))
+            if px[jn, in_] != 0.0 or py[jn, in_] != 0.0 or fresh[jn, in_] == 0.0:
+                continue
+            ok, fm, fn, ft = _step_face(m, px, py, ux, uy, geo, work, jn, in_, j, i, dry, limiter, chi)
+            if not ok:
+                continue
+            # the face, and the side of it the pressed cell is on
+            jf = min(j, jn)
+            if_ = min(i, in_)
+            mark = STEP_NEW_LEFT if side % 2 == 1 else STEP_NEW_RIGHT
+            w_m, w_n, w_t, w_l = (W_FXM, W_FXN, W_FXT, W_LX) if side < 2 else (W_FYM, W_FYN, W_FYT, W_LY)
+            work[w_m, jf, if_], work[w_n, jf, if_], work[w_t, jf, if_], work[w_l, jf, if_] = fm, fn, ft, mark
+
+
+@njit(**NO_NRT)
+def _held_row(m, px, py, geo, work, j, a, b, y_face, any_rest, dx, dy, kk, g, law, params, dry, chi):
+    """The held test of `hold_faces` at the y-faces (j, a..b-1) if y_face, else at the x-faces (j, a..b-1): the
+    lock flag of each face in work[W_LY] / work[W_LX] and, where friction decides them, its fluxes
+    (`_hold_face`). A step face marked in this stage (STEP_NEW_*) becomes STEP_*; a face between two moving cells
+    whose mass flux does not run against them both is open; a dry face is locked; else the static criterion
+    decides, read from the planes of `_rest_criteria_row` at faces with a resting cell on a side (any_rest),
+    computed (`_face_criterion`) at the others. One call per row and direction."""
+    j = max(j, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
+    jn = j + 1 if y_face else j
+    di = 0 if y_face else 1
+    still = work[W_STILL]
+    open_ = geo[GEO_OPEN]
+    lock = work[W_LY] if y_face else work[W_LX]
+    f_m = work[W_FYM] if y_face else work[W_FXM]
+    f_n = work[W_FYN] if y_face else work[W_FXN]
+    f_t = work[W_FYT] if y_face else work[W_FXT]
+    crit_plane = work[W_CRIT_Y] if y_face else work[W_CRIT_X]
+    drive_plane = work[W_DRIVE_Y] if y_face else work[W_DRIVE_X]
+    p_n = py if y_face else px  # the momentum and film velocity normal to the face, and the transverse velocity
+    u_n = work[W_UY] if y_face else work[W_UX]
+    u_t = work[W_UX] if y_face else work[W_UY]
+    for col in range(a, b):
+        i = max(col, 1)
+        i_n = i + di
+        if any_rest and lock[j, i] >= STEP_NEW_LEFT:
+            if lock[j, i] < STEP_LEFT:
+                lock[j, i] += STEP_LEFT - STEP_NEW_LEFT
+                continue
+        s1 = still[j, i]
+        s2 = still[jn, i_n]
+        f = f_m[j, i]
+        if s1 == MOVING and s2 == MOVING and not _against(f, u_n[j, i], u_n[jn, i_n]):
+            lock[j, i] = 0.0
+            continue
+        if _dry_face(m, geo, j, i, jn, i_n, dry):
+            lock[j, i] = 1.0
+            continue
+        if any_rest and (_resting(m, px, py, geo, j, i, dry) or _resting(m, px, py, geo, jn, i_n, dry)):
+            crit = crit_plane[j, i]
+            dn = drive_plane[j, i]
+        else:
+            crit, dn = _face_criterion(m, geo, j, i, y_face, dx, dy, kk, g, law, params, dry)
+        lock[j, i], f_m[j, i], f_n[j, i], f_t[j, i] = _hold_face(
+            crit, dn, s1, s2, open_[j, i], open_[jn, i_n], p_n[j, i], p_n[jn, i_n], u_n[j, i], u_n[jn, i_n],
+            u_t[j, i], u_t[jn, i_n], f, f_n[j, i], f_t[j, i], chi)
+
+
 @njit(parallel=True, cache=True, error_model="numpy")
 def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params, dt, limiter, any_rest, spans):
     """Locks of the faces of the box for a stage of length dt, and the flux into held material.
@@ -1218,32 +1346,23 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
     g = par[P_G]
     curv = 1.0 if par[P_CURV] >= 1.0 else 0.0
     curv_force = 1.0 if par[P_CURV] >= 2.0 else 0.0
-    open_ = geo[GEO_OPEN]
-    still = work[W_STILL]
     ux = work[W_UX]
     uy = work[W_UY]
-    fxm = work[W_FXM]
-    fxn = work[W_FXN]
-    fxt = work[W_FXT]
-    fym = work[W_FYM]
-    fyn = work[W_FYN]
-    fyt = work[W_FYT]
-    lx = work[W_LX]
-    ly = work[W_LY]
     # with any_rest (the state may hold wet cells at rest): the step flags of the resting cells of the box
     # (`_step_holds`, from the flags of the stage before in W_STEP) into W_STEP_ALT (valid on resting cells only)
     step = work[W_STEP]
     fresh = work[W_STEP_ALT]
-    # with any_rest: the static criterion of every face of the box that the held test below visits (the same
-    # ranges), for it, `_step_holds` and the step faces (`_criterion_row`)
+    # with any_rest: the static criterion of the faces with a resting cell on a side, over the faces of the box that
+    # the held test below visits (the same ranges), for it, `_step_holds` and the step faces (`_rest_criteria_row`;
+    # the held test computes the others where it needs them)
     for row in prange(j0 - 1, j1 if any_rest else j0 - 1):
         j = max(row, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
         ca, cb = _cell_span(spans, box, j)
         if j >= j0 and cb > ca:
-            _criterion_row(m, geo, work, j, ca - 1, cb, False, dx, dy, kk, g, law, params, dry)
+            _rest_criteria_row(m, px, py, geo, work, j, ca - 1, cb, False, dx, dy, kk, g, law, params, dry)
         na, nb = _cell_span(spans, box, j + 1)
         ya, yb = _hull(ca, cb, na, nb, na, nb)
-        _criterion_row(m, geo, work, j, ya, yb, True, dx, dy, kk, g, law, params, dry)
+        _rest_criteria_row(m, px, py, geo, work, j, ya, yb, True, dx, dy, kk, g, law, params, dry)
     for row in prange(j0, j1 if any_rest else j0):
         j = max(row, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
         ca, cb = _cell_span(spans, box, j)
@@ -1254,34 +1373,9 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
         # resting neighbours that friction holds as steps (`_step_holds`) and that are steps for the cell
         # (`_step_face`) the wall flux and a mark (STEP_NEW_*, which the held test below reads); only the pressing
         # cell writes a step face (the resting side's `_cell_still` reads no fluxes, and a resting cell presses
-        # only against thicker ones). A loop of its own: a call in the loop of the held test would slow it.
+        # only against thicker ones). A loop of its own (`_step_faces_row`).
         for row in prange(j0, j1):
-            j = max(row, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
-            for col in range(i0, i1):
-                i = max(col, 1)
-                wet = open_[j, i] != 0.0 and geo[GEO_C, j, i] * m[j, i] > dry
-                if wet and px[j, i] == 0.0 and py[j, i] == 0.0:
-                    step[j, i] = fresh[j, i]
-                elif step[j, i] != 0.0:
-                    step[j, i] = 0.0
-                if not wet:
-                    continue
-                for side in range(4):  # west, east, south, north
-                    jn = j + (1 if side == 3 else (-1 if side == 2 else 0))
-                    in_ = i + (1 if side == 1 else (-1 if side == 0 else 0))
-                    if px[jn, in_] != 0.0 or py[jn, in_] != 0.0 or fresh[jn, in_] == 0.0:
-                        continue
-                    ok, fm, fn, ft = _step_face(m, px, py, ux, uy, geo, work, jn, in_, j, i, dry, limiter, chi)
-                    if not ok:
-                        continue
-                    # the face, and the side of it the pressed cell is on
-                    jf = min(j, jn)
-                    if_ = min(i, in_)
-                    mark = STEP_NEW_LEFT if side % 2 == 1 else STEP_NEW_RIGHT
-                    if side < 2:
-                        fxm[jf, if_], fxn[jf, if_], fxt[jf, if_], lx[jf, if_] = fm, fn, ft, mark
-                    else:
-                        fym[jf, if_], fyn[jf, if_], fyt[jf, if_], ly[jf, if_] = fm, fn, ft, mark
+            _step_faces_row(m, px, py, geo, work, row, i0, i1, dry, limiter, chi)
     for row in prange(max(j0 - 1, 1), min(j1 + 1, ny - 1)):
         j = max(row, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
         ca, cb = _cell_span(spans, box, j)
@@ -1292,80 +1386,27 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
         if common:
             _still_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, j, ca, cb, dt, dx, dy, g, curv, curv_force, params,
                        dry)
-        for col in range(ra, rb):
-            i = max(col, 1)
-            inside = i >= ca and i < cb
-            if common and inside:
-                continue
-            step_w = step_e = step_s = step_n = False
-            if any_rest and inside:
-                step_w = lx[j, i - 1] == STEP_NEW_RIGHT
-                step_e = lx[j, i] == STEP_NEW_LEFT
-                step_s = ly[j - 1, i] == STEP_NEW_RIGHT
-                step_n = ly[j, i] == STEP_NEW_LEFT
-            still[j, i] = _cell_still(m, px, py, px_a, py_a, w_a, w_b, ux, uy, geo, work, j, i, inside, dt, dx, dy,
-                                      g, curv, curv_force, law, params, dry, step_w, step_e, step_s, step_n)
+        _still_cells_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, j, ra, rb, ca, cb, common, any_rest, dt, dx, dy, g,
+                         curv, curv_force, law, params, dry)
     for row in prange(j0 - 1, j1):
         j = max(row, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
         ca, cb = _cell_span(spans, box, j)
-        if j >= j0:
-            for col in range(ca - 1, cb if cb > ca else ca - 1):
-                i = max(col, 1)
-                if any_rest and lx[j, i] >= STEP_NEW_LEFT:
-                    if lx[j, i] < STEP_LEFT:
-                        lx[j, i] += STEP_LEFT - STEP_NEW_LEFT
-                        continue
-                s1 = still[j, i]
-                s2 = still[j, i + 1]
-                f = fxm[j, i]
-                if s1 == MOVING and s2 == MOVING and not _against(f, ux[j, i], ux[j, i + 1]):
-                    lx[j, i] = 0.0
-                    continue
-                if _dry_face(m, geo, j, i, j, i + 1, dry):
-                    lx[j, i] = 1.0
-                    continue
-                if not any_rest:
-                    _criterion_row(m, geo, work, j, i, i + 1, False, dx, dy, kk, g, law, params, dry)
-                crit = work[W_CRIT_X, j, i]
-                dn = work[W_DRIVE_X, j, i]
-                lx[j, i], fxm[j, i], fxn[j, i], fxt[j, i] = _hold_face(
-                    crit, dn, s1, s2, open_[j, i], open_[j, i + 1], px[j, i], px[j, i + 1],
-                    ux[j, i], ux[j, i + 1], uy[j, i], uy[j, i + 1], f, fxn[j, i], fxt[j, i], chi)
+        if j >= j0 and cb > ca:
+            _held_row(m, px, py, geo, work, j, ca - 1, cb, False, any_rest, dx, dy, kk, g, law, params, dry, chi)
         na, nb = _cell_span(spans, box, j + 1)
         ya, yb = _hull(ca, cb, na, nb, na, nb)
-        for col in range(ya, yb):
-            i = max(col, 1)
-            if any_rest and ly[j, i] >= STEP_NEW_LEFT:
-                if ly[j, i] < STEP_LEFT:
-                    ly[j, i] += STEP_LEFT - STEP_NEW_LEFT
-                    continue
-            s1 = still[j, i]
-            s2 = still[j + 1, i]
-            f = fym[j, i]
-            if s1 == MOVING and s2 == MOVING and not _against(f, uy[j, i], uy[j + 1, i]):
-                ly[j, i] = 0.0
-                continue
-            if _dry_face(m, geo, j, i, j + 1, i, dry):
-                ly[j, i] = 1.0
-                continue
-            if not any_rest:
-                _criterion_row(m, geo, work, j, i, i + 1, True, dx, dy, kk, g, law, params, dry)
-            crit = work[W_CRIT_Y, j, i]
-            dn = work[W_DRIVE_Y, j, i]
-            ly[j, i], fym[j, i], fyn[j, i], fyt[j, i] = _hold_face(
-                crit, dn, s1, s2, open_[j, i], open_[j + 1, i], py[j, i], py[j + 1, i],
-                uy[j, i], uy[j + 1, i], ux[j, i], ux[j + 1, i], f, fyn[j, i], fyt[j, i], chi)
+        _held_row(m, px, py, geo, work, j, ya, yb, True, any_rest, dx, dy, kk, g, law, params, dry, chi)
     if par[P_TURN] != 0.0:
         # the slope break (`_turn_inflow`) from the stage's final mass fluxes, for `stage_update`
         rx = dt / dx
         ry = dt / dy
         for j in prange(j0, j1):
             ca, cb = _cell_span(spans, box, j)
-            _turn_row(lx, ly, fxm, fym, ux, uy, geo[GEO_SX], geo[GEO_SY], open_, work[W_PLANAR], work[W_TX],
-                      work[W_TY], j, ca, cb, rx, ry, chi)
+            _turn_row(work[W_LX], work[W_LY], work[W_FXM], work[W_FYM], ux, uy, geo[GEO_SX], geo[GEO_SY], geo[GEO_OPEN],
+                      work[W_PLANAR], work[W_TX], work[W_TY], j, ca, cb, rx, ry, chi)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**KERNEL)
 def _update_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, a, b, rx, ry, dt, g, curv, curv_force,
                 level, tau, mu, turn, dry, m_out, px_out, py_out, general):
     """The common case of `stage_update` for the cells a..b-1 of row j, with the same arithmetic but without
@@ -1688,7 +1729,7 @@ def fill_ghosts(m, px, py, geo, ipar, par, series, modes, time, box):
                 px[gn, i] = pt
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**NO_NRT)
 def _boundary_outflow(work, box, ny, nx, weight, budget, spans):
     """Add weight x (mass flux out of the domain per unit length, summed over each edge) to budget (the edge
     faces of the computed cells of `set_spans`; elsewhere the edge cells are dry)."""
@@ -1715,7 +1756,7 @@ def _boundary_outflow(work, box, ny, nx, weight, budget, spans):
                 budget[NORTH] += weight * work[W_FYM, ny - NG - 1, i]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**KERNEL)
 def _accept_row(m, px, py, m_new, px_new, py_new, geo, peaks, j, a, b, dry, threshold, time, kinetic):
     """`_accept`'s per-cell work on the cells a..b-1 of row j, without branches, so that the loop vectorises:
     the copy of the accepted state, the peaks (h_max; speed_max and arrival time where h exceeds the arrival
@@ -1778,7 +1819,7 @@ def _accept(m, px, py, m_new, px_new, py_new, geo, peaks, box, par, time, row_st
         row_stats[2, j] = energy
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**NO_NRT)
 def _clip_box(jlo, jhi, ilo, ihi, box, ipar, ny, nx):
     """box = wet extent [jlo, jhi] x [ilo, ihi] plus HALO cells, clipped to the interior. Inflow edges are
     always inside; a box that touches a periodic edge spans the whole periodic direction."""
@@ -1823,7 +1864,7 @@ def _clip_box(jlo, jhi, ilo, ihi, box, ipar, ny, nx):
         box[1] = ny - NG
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**NO_NRT)
 def wet_box(box, row_stats, ipar, ny, nx, energy_out, spans):
     """Move the box to the wet extent found by `_accept` (plus HALO), and the spans with it (`set_spans`);
     energy_out[0] = kinetic energy sum."""
@@ -1845,7 +1886,7 @@ def wet_box(box, row_stats, ipar, ny, nx, energy_out, spans):
     set_spans(spans, row_stats[0], row_stats[1], j0, j1, box, ipar, ny, nx)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**NO_NRT)
 def scan_box(m, box, ipar):
     """Set the box from the whole interior (at the start of a run or after the state was edited)."""
     ny, nx = m.shape
@@ -1863,7 +1904,7 @@ def scan_box(m, box, ipar):
     _clip_box(jlo, jhi, ilo, ihi, box, ipar, ny, nx)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**NO_NRT)
 def _any_rest(m, px, py, geo, box, dry):
     """True where the box holds an open cell wetter than h_dry at rest (P = 0)."""
     for j in range(box[0], box[1]):

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from numba import njit
 
+from ..core.jit_options import NO_NRT
 from . import coulomb, mu_i, order_parameter, pouliquen, voellmy
 
 COULOMB = 0
@@ -39,7 +40,7 @@ def static_stress(law, params, thickness, g_normal):
     return _static_stress_of_law(law, params, thickness, g_normal)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**NO_NRT)
 def _basal_stress_of_law(law, params, thickness, speed, g_normal):
     """`basal_stress` of any law."""
     if law == POULIQUEN:
@@ -53,7 +54,7 @@ def _basal_stress_of_law(law, params, thickness, speed, g_normal):
     return coulomb.basal_stress(params, thickness, speed, g_normal)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**NO_NRT)
 def _static_stress_of_law(law, params, thickness, g_normal):
     """`static_stress` of any law."""
     if law == POULIQUEN:
