@@ -1355,20 +1355,22 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
     # with any_rest: the static criterion of the faces with a resting cell on a side, over the faces of the box that
     # the held test below visits (the same ranges), for it, `_step_holds` and the step faces (`_rest_criteria_row`;
     # the held test computes the others where it needs them)
-    for row in prange(j0 - 1, j1 if any_rest else j0 - 1):
-        j = max(row, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
-        ca, cb = _cell_span(spans, box, j)
-        if j >= j0 and cb > ca:
-            _rest_criteria_row(m, px, py, geo, work, j, ca - 1, cb, False, dx, dy, kk, g, law, params, dry)
-        na, nb = _cell_span(spans, box, j + 1)
-        ya, yb = _hull(ca, cb, na, nb, na, nb)
-        _rest_criteria_row(m, px, py, geo, work, j, ya, yb, True, dx, dy, kk, g, law, params, dry)
-    for row in prange(j0, j1 if any_rest else j0):
-        j = max(row, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
-        ca, cb = _cell_span(spans, box, j)
-        _step_holds_row(m, px, py, px_a, py_a, w_a, w_b, ux, uy, geo, work, step, j, ca, cb, dt, dx, dy, g,
-                        curv, curv_force, law, params, dry, limiter, chi, fresh)
+    # (the passes for resting material sit under `if any_rest:`: numba runs a prange whose bounds are a conditional
+    # expression serially, which it did with these two until session 10)
     if any_rest:
+        for row in prange(j0 - 1, j1):
+            j = max(row, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
+            ca, cb = _cell_span(spans, box, j)
+            if j >= j0 and cb > ca:
+                _rest_criteria_row(m, px, py, geo, work, j, ca - 1, cb, False, dx, dy, kk, g, law, params, dry)
+            na, nb = _cell_span(spans, box, j + 1)
+            ya, yb = _hull(ca, cb, na, nb, na, nb)
+            _rest_criteria_row(m, px, py, geo, work, j, ya, yb, True, dx, dy, kk, g, law, params, dry)
+        for row in prange(j0, j1):
+            j = max(row, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
+            ca, cb = _cell_span(spans, box, j)
+            _step_holds_row(m, px, py, px_a, py_a, w_a, w_b, ux, uy, geo, work, step, j, ca, cb, dt, dx, dy, g,
+                            curv, curv_force, law, params, dry, limiter, chi, fresh)
         # copy the flags into W_STEP for the next stage (zero on the other cells of the box), and give the faces to
         # resting neighbours that friction holds as steps (`_step_holds`) and that are steps for the cell
         # (`_step_face`) the wall flux and a mark (STEP_NEW_*, which the held test below reads); only the pressing
