@@ -53,6 +53,7 @@ from numba import njit
 
 from .boundary1d import BC_INFLOW, BC_PERIODIC, BC_WALL, NG, fill_ghosts
 from .friction_projection import project_momentum
+from .jit_options import NO_NRT
 from .reconstruction import LIMITER_NONE, film_velocity, is_finite, limited_slope
 from .viscosity import viscous_momentum
 from .riemann import hll_flux
@@ -94,7 +95,7 @@ def _earth_pressure(u_left, u_right, h_left, h_right, k_active, k_passive, passi
     return k_active
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**NO_NRT)
 def interface_fluxes(h, q, bed, g_cos_face, g_cos, shape_factor, k_active, k_passive, passive_thickness,
                      limiter, dry, work):
     """Fluxes through every interface of the interior cells; returns the largest wave speed.
@@ -180,7 +181,7 @@ def interface_fluxes(h, q, bed, g_cos_face, g_cos, shape_factor, k_active, k_pas
     return max_speed
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**NO_NRT)
 def lock_interfaces(h, q, bed, g_sin, g_cos_face, dx, dt, law, params, dry, bc_left, bc_right, locked, drive,
                     still, criterion, fresh_stage, tracer, hold):
     """Mark the interfaces across which friction holds the material (locked[i] is interface i+1/2).
@@ -267,7 +268,7 @@ def lock_interfaces(h, q, bed, g_sin, g_cos_face, dx, dt, law, params, dry, bc_l
             locked[i] = 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**NO_NRT)
 def stage_update(h_a, q_a, h_b, q_b, w_a, w_b, dt, dx, bed, g_sin, g_cos, g_cos_face, curvature, law, params,
                  dry, source_level, bc_left, bc_right, work, h_out, q_out):
     """One stage  U_out = w_a U_a + w_b (U_b + dt L(U_b))  with the implicit friction step.
@@ -386,7 +387,7 @@ def stage_update(h_a, q_a, h_b, q_b, w_a, w_b, dt, dx, bed, g_sin, g_cos, g_cos_
     return bad
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**NO_NRT)
 def _finish_viscous(h_b, q_b, w_b, dt, g_cos, curvature, law, params, dry, locked, q_pred, h_pred, h_out,
                     q_out, tracer):
     """The friction projection of `stage_update` after the viscous solve (the same steps as its fused loop)."""

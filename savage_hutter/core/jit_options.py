@@ -12,6 +12,10 @@ expression written out, and the first step of a release at 600 x 600 went from 3
 BENCHMARKS.md). The arrays these kernels get are owned by their callers for the whole call, so no count is
 needed; a kernel that allocates fails to compile with the option, so it cannot hide a leak.
 
+The 1D kernels `interface_fluxes`, `lock_interfaces`, `stage_update` and `_finish_viscous` (core/chute1d.py) use
+it too (the friction laws' stress functions take the parameter array): the 20 000-cell 1D benchmarks ran
+1.15-1.38x faster, bit-identical.
+
 Kept on KERNEL: the kernels that allocate, the parallel ones (their parfor launcher counts references itself;
 with NRT off, the parallel `hold_faces` crashed), and the branch-free row loops that LLVM vectorises
 (`_still_row` ran 1.3x slower with NRT off, for a reason not found; there the counts are pruned anyway).
