@@ -95,3 +95,22 @@ def test_threads_knob_is_checked_and_restores_the_default():
     run = dem_scene(1, law, boundary=WALLS, threads=1)
     run.advance(0.5)
     assert numba.get_num_threads() == before
+
+
+def test_no_prange_with_a_conditional_bound():
+    """numba runs a prange whose bounds contain a conditional expression (`prange(a, b if c else a)`) as a
+    serial loop, silently (its parallel diagnostics list no loop id for it): that made the resting-material
+    passes of `hold_faces` serial until session 10, and the first step of a release as slow on two threads as
+    on one. Put such a loop under an `if` instead. A source check, since the diagnostics need a cold compile."""
+    import ast
+    from pathlib import Path
+
+    import savage_hutter.core
+
+    offenders = []
+    for path in sorted(Path(savage_hutter.core.__file__).parent.glob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if (isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "prange"
+                    and any(isinstance(sub, ast.IfExp) for arg in node.args for sub in ast.walk(arg))):
+                offenders.append(f"{path.name}:{node.lineno}")
+    assert not offenders, offenders
