@@ -372,6 +372,13 @@ def _resting(m, px, py, geo, j, i, dry):
     return px[j, i] == 0.0 and py[j, i] == 0.0 and geo[GEO_OPEN, j, i] != 0.0 and geo[GEO_C, j, i] * m[j, i] > dry
 
 
+@njit(inline="always", cache=True, error_model="numpy")
+def _beside_rest(m, px, py, geo, j1, i1, j2, i2, dry):
+    """True where a resting cell (`_resting`) is on either side of the face between cells 1 and 2: the faces
+    whose criterion `_rest_criteria_row` computes, and where the held test reads it."""
+    return _resting(m, px, py, geo, j1, i1, dry) or _resting(m, px, py, geo, j2, i2, dry)
+
+
 @njit(**NO_NRT)
 def _face_criterion(m, geo, j, i, y_face, dx, dy, kk, g, law, params, dry):
     """`_criterion_y` at y-face (j, i) if y_face, else `_criterion_x` at x-face (j, i): the static criterion of a
@@ -385,8 +392,8 @@ def _face_criterion(m, geo, j, i, y_face, dx, dy, kk, g, law, params, dry):
 @njit(**NO_NRT)
 def _rest_criteria_row(m, px, py, geo, work, j, a, b, y_face, dx, dy, kk, g, law, params, dry):
     """`_criterion_y` of the y-faces (j, a..b-1) if y_face, else `_criterion_x` of the x-faces (j, a..b-1), at
-    the faces with a resting cell (`_resting`) on a side, into work[W_CRIT_Y], work[W_DRIVE_Y] / work[W_CRIT_X],
-    work[W_DRIVE_X]: for `_step_holds`, the step faces and the held test of `hold_faces`, which in a state with
+    the faces with a resting cell on a side (`_beside_rest`), into work[W_CRIT_Y], work[W_DRIVE_Y] /
+    work[W_CRIT_X], work[W_DRIVE_X]: for `_step_holds`, the step faces and the held test of `hold_faces`, which in a state with
     resting material reads them there. One call per row: as a call per face, with its arrays, the criterion cost
     about 85 ns a face, a third of the first step of a release."""
     j = max(j, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
@@ -395,14 +402,14 @@ def _rest_criteria_row(m, px, py, geo, work, j, a, b, y_face, dx, dy, kk, g, law
         drive_plane = work[W_DRIVE_Y]
         for col in range(a, b):
             i = max(col, 1)
-            if _resting(m, px, py, geo, j, i, dry) or _resting(m, px, py, geo, j + 1, i, dry):
+            if _beside_rest(m, px, py, geo, j, i, j + 1, i, dry):
                 crit_plane[j, i], drive_plane[j, i] = _criterion_y(m, geo, j, i, dx, dy, kk, g, law, params, dry)
     else:
         crit_plane = work[W_CRIT_X]
         drive_plane = work[W_DRIVE_X]
         for col in range(a, b):
             i = max(col, 1)
-            if _resting(m, px, py, geo, j, i, dry) or _resting(m, px, py, geo, j, i + 1, dry):
+            if _beside_rest(m, px, py, geo, j, i, j, i + 1, dry):
                 crit_plane[j, i], drive_plane[j, i] = _criterion_x(m, geo, j, i, dx, dy, kk, g, law, params, dry)
 
 
@@ -1316,7 +1323,7 @@ def _held_row(m, px, py, geo, work, j, a, b, y_face, any_rest, dx, dy, kk, g, la
         if _dry_face(m, geo, j, i, jn, i_n, dry):
             lock[j, i] = 1.0
             continue
-        if any_rest and (_resting(m, px, py, geo, j, i, dry) or _resting(m, px, py, geo, jn, i_n, dry)):
+        if any_rest and _beside_rest(m, px, py, geo, j, i, jn, i_n, dry):
             crit = crit_plane[j, i]
             dn = drive_plane[j, i]
         else:
