@@ -393,9 +393,9 @@ def _face_criterion(m, geo, j, i, y_face, dx, dy, kk, g, law, params, dry):
 def _rest_criteria_row(m, px, py, geo, work, j, a, b, y_face, dx, dy, kk, g, law, params, dry):
     """`_criterion_y` of the y-faces (j, a..b-1) if y_face, else `_criterion_x` of the x-faces (j, a..b-1), at
     the faces with a resting cell on a side (`_beside_rest`), into work[W_CRIT_Y], work[W_DRIVE_Y] /
-    work[W_CRIT_X], work[W_DRIVE_X]: for `_step_holds`, the step faces and the held test of `hold_faces`, which in a state with
-    resting material reads them there. One call per row: as a call per face, with its arrays, the criterion cost
-    about 85 ns a face, a third of the first step of a release."""
+    work[W_CRIT_X], work[W_DRIVE_X]: for `_step_holds`, the step faces and the held test of `hold_faces`, which
+    in a state with resting material reads them there. One call per row: as a call per face, with its arrays,
+    the criterion cost about 85 ns a face, a third of the first step of a release."""
     j = max(j, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
     if y_face:
         crit_plane = work[W_CRIT_Y]
