@@ -507,8 +507,10 @@ def _film_row(m, p, q, up, uq, a, b, dry):
     for k in range(b - a):
         i = np.uint64(a + k)  # unsigned: no wrap-around test per access (see `_flux_row`)
         mm = m[i]
-        vp = p[i] / mm if mm >= dry else p[i] * mm / dry2
-        vq = q[i] / mm if mm >= dry else q[i] * mm / dry2
+        pp = p[i]  # (loaded once: a load in both branches of a select is two masked loads in SIMD)
+        qq = q[i]
+        vp = pp / mm if mm >= dry else pp * mm / dry2
+        vq = qq / mm if mm >= dry else qq * mm / dry2
         up[i] = vp if mm > 0.0 else 0.0
         uq[i] = vq if mm > 0.0 else 0.0
 
@@ -1106,14 +1108,20 @@ def _still_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, j, a, b, dt, dx, dy, 
         uy = uyb[jc, i]
         qx, qy, g_n = _stage_momentum(px_a, py_a, w_a, w_b, px, py, work, geo, jc, i, js, iw, ux, uy, mm, rx, ry, dt,
                                       g, curv, curv_force)
-        if (qx > 0.0 and open_[jc, ie] == 0.0) or (qx < 0.0 and open_[jc, iw] == 0.0):
-            qx = 0.0
-        if (qy > 0.0 and open_[jn, i] == 0.0) or (qy < 0.0 and open_[js, i] == 0.0):
-            qy = 0.0
+        # every value loaded before it is tested, and the tests combined with & and |: a load behind a short-circuit
+        # `and` is conditional, which LLVM vectorises as a masked load
+        wall_e = open_[jc, ie] == 0.0
+        wall_w = open_[jc, iw] == 0.0
+        wall_n = open_[jn, i] == 0.0
+        wall_s = open_[js, i] == 0.0
+        pxc = px[jc, i]
+        pyc = py[jc, i]
+        qx = 0.0 if ((qx > 0.0) & wall_e) | ((qx < 0.0) & wall_w) else qx
+        qy = 0.0 if ((qy > 0.0) & wall_n) | ((qy < 0.0) & wall_s) else qy
         proj = s_x * qx + s_y * qy
         stress = coulomb.basal_stress(params, h, 0.0, g_n)  # Coulomb's stress does not depend on the speed
         held = c * math.sqrt(qx * qx + qy * qy + proj * proj) <= w_b * dt * stress
-        at_rest = open_[jc, i] == 0.0 or h <= dry or (px[jc, i] == 0.0 and py[jc, i] == 0.0)
+        at_rest = (open_[jc, i] == 0.0) | (h <= dry) | ((pxc == 0.0) & (pyc == 0.0))
         still[jc, i] = STILL if at_rest else (HELD if held else MOVING)
 
 
@@ -1424,7 +1432,8 @@ def _update_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, a, b, 
     friction does not stop in the stage, with no slope-break momentum (W_PLANAR 1, or `turn` false), thicker
     than 10^4 h_dry after the stage, with h >= 0 and a finite state that still moves. It writes (m, px, py)_out as `stage_update` does
     and general[i] = 0 for these cells, else 1: `stage_update` computes those on its general path, which
-    overwrites the outputs (and counts the resting and the bad cells; a common cell is neither)."""
+    overwrites the outputs (and counts the resting and the bad cells; a common cell is neither). Returns the
+    number of cells a..b-1 left to the general path."""
     lx = work[W_LX]
     ly = work[W_LY]
     still = work[W_STILL]
@@ -1435,6 +1444,7 @@ def _update_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, a, b, 
     uyb = work[W_UY]
     jc = np.uint64(j)
     js = np.uint64(j - 1)
+    left = 0
     for k in range(b - a):
         # unsigned indices: no wrap-around test per access (see `_flux_row`)
         i = np.uint64(a + k)
@@ -1459,16 +1469,29 @@ def _update_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, a, b, 
         ratio = s_new / target
         qx_new = qx * ratio
         qy_new = qy * ratio
-        common = (geo[GEO_OPEN, jc, i] != 0.0 and m_stage >= 0.0 and still[jc, i] == MOVING
-                  and lx[jc, iw] == 0.0 and lx[jc, i] == 0.0 and ly[js, i] == 0.0 and ly[jc, i] == 0.0
-                  and (not turn or planar[jc, i] == 1.0) and q_mag > 0.0 and s_new >= 0.0
-                  and m_src > 0.0 and m_new * c > dry and m_new * c >= 1e4 * dry and m_new >= 0.0
-                  and (qx_new != 0.0 or qy_new != 0.0)
-                  and is_finite(m_new) and is_finite(qx_new) and is_finite(qy_new))
+        # (& and |, not and / or: a load behind a short-circuit test is conditional, a masked load in SIMD)
+        open_faces = (lx[jc, iw] == 0.0) & (lx[jc, i] == 0.0) & (ly[js, i] == 0.0) & (ly[jc, i] == 0.0)
+        common = ((geo[GEO_OPEN, jc, i] != 0.0) & (m_stage >= 0.0) & (still[jc, i] == MOVING) & open_faces
+                  & ((not turn) | (planar[jc, i] == 1.0)) & (q_mag > 0.0) & (s_new >= 0.0)
+                  & (m_src > 0.0) & (m_new * c > dry) & (m_new * c >= 1e4 * dry) & (m_new >= 0.0)
+                  & ((qx_new != 0.0) | (qy_new != 0.0))
+                  & is_finite(m_new) & is_finite(qx_new) & is_finite(qy_new))
         m_out[jc, i] = m_new
         px_out[jc, i] = qx_new
         py_out[jc, i] = qy_new
         general[i] = 0 if common else 1
+        left += 0 if common else 1
+    return left
+
+
+@njit(inline="always", cache=True, error_model="numpy")
+def _clear_cells(m_out, px_out, py_out, j, a, b):
+    """Zero state in the cells a..b-1 of row j (the cells of the box outside the computed ones, which the next stage
+    reads as dry at rest)."""
+    for i in range(a, b):
+        m_out[j, i] = 0.0
+        px_out[j, i] = 0.0
+        py_out[j, i] = 0.0
 
 
 @njit(parallel=True, cache=True, error_model="numpy")
@@ -1515,9 +1538,16 @@ def stage_update(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, dt, geo, work, box,
         ra, rb = _span(spans, SPAN_READ, j, i0, i1)
         # the common cells of the row on a branch-free path (`_update_row`), the others below
         general = np.ones(rb, dtype=np.int8)
+        left = cb - ca
         if cb > ca and law == COULOMB:
-            _update_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, ca, cb, rx, ry, dt, g, curv,
-                        curv_force, level, tau, params[0], turn, dry, m_out, px_out, py_out, general)
+            left = _update_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, ca, cb, rx, ry, dt, g, curv,
+                               curv_force, level, tau, params[0], turn, dry, m_out, px_out, py_out, general)
+        if left == 0:
+            # every computed cell of the row took the common path: the loop below has only the cells outside
+            # them to clear (as it would), and no counts
+            _clear_cells(m_out, px_out, py_out, j, ra, min(ca, rb))
+            _clear_cells(m_out, px_out, py_out, j, max(cb, ra), rb)
+            ra = rb
         for col in range(ra, rb):
             i = max(col, 1)
             if general[i] == 0:
