@@ -1081,15 +1081,11 @@ def _cell_still(m, px, py, px_a, py_a, w_a, w_b, ux_, uy_, geo, work, j, i, insi
 
 
 @njit(**KERNEL)
-def _still_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, j, a, b, any_rest, dt, dx, dy, g, curv, curv_force, params,
-               dry):
-    """`_cell_still` of the computed cells a..b-1 of row j into work[W_STILL], for Coulomb friction, with the same
-    arithmetic but without branches, so that the loop vectorises (`hold_faces` 1.4x at 600 x 600, order 1). With
-    any_rest, the step faces marked in this stage (STEP_NEW_*, `_step_faces_row`) are walls, as in
-    `_still_cells_row`."""
+def _still_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, j, a, b, dt, dx, dy, g, curv, curv_force, params, dry):
+    """`_cell_still` of the computed cells a..b-1 of row j into work[W_STILL], for Coulomb friction and no step
+    faces (a state without resting material), with the same arithmetic but without branches, so that the loop
+    vectorises (`hold_faces` 1.4x at 600 x 600, order 1)."""
     still = work[W_STILL]
-    lx = work[W_LX]
-    ly = work[W_LY]
     uxb = work[W_UX]
     uyb = work[W_UY]
     open_ = geo[GEO_OPEN]
@@ -1114,10 +1110,10 @@ def _still_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, j, a, b, any_rest, dt
                                       g, curv, curv_force)
         # every value loaded before it is tested, and the tests combined with & and |: a load behind a short-circuit
         # `and` is conditional, which LLVM vectorises as a masked load
-        wall_e = (open_[jc, ie] == 0.0) | (any_rest & (lx[jc, i] == STEP_NEW_LEFT))
-        wall_w = (open_[jc, iw] == 0.0) | (any_rest & (lx[jc, iw] == STEP_NEW_RIGHT))
-        wall_n = (open_[jn, i] == 0.0) | (any_rest & (ly[jc, i] == STEP_NEW_LEFT))
-        wall_s = (open_[js, i] == 0.0) | (any_rest & (ly[js, i] == STEP_NEW_RIGHT))
+        wall_e = open_[jc, ie] == 0.0
+        wall_w = open_[jc, iw] == 0.0
+        wall_n = open_[jn, i] == 0.0
+        wall_s = open_[js, i] == 0.0
         pxc = px[jc, i]
         pyc = py[jc, i]
         qx = 0.0 if ((qx > 0.0) & wall_e) | ((qx < 0.0) & wall_w) else qx
@@ -1401,11 +1397,12 @@ def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params
         j = max(row, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
         ca, cb = _cell_span(spans, box, j)
         ra, rb = _span(spans, SPAN_RING, j, max(i0 - 1, 1), min(i1 + 1, nx - 1))
-        # Coulomb: the computed cells of the row on the branch-free path of `_still_row`, the ring cells below
-        common = law == COULOMB and cb > ca
+        # Coulomb without resting material (no step faces): the computed cells of the row on the branch-free
+        # path of `_still_row`, the ring cells below
+        common = law == COULOMB and not any_rest and cb > ca
         if common:
-            _still_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, j, ca, cb, any_rest, dt, dx, dy, g, curv, curv_force,
-                       params, dry)
+            _still_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, j, ca, cb, dt, dx, dy, g, curv, curv_force, params,
+                       dry)
         _still_cells_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, j, ra, rb, ca, cb, common, any_rest, dt, dx, dy, g,
                          curv, curv_force, law, params, dry)
     for row in prange(j0 - 1, j1):
@@ -1432,8 +1429,8 @@ def _update_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, a, b, 
     """The common case of `stage_update` for the cells a..b-1 of row j, with the same arithmetic but without
     branches, so that the loop vectorises (stage_update 2.1x at 600 x 600, order 1): in a Coulomb run
     (friction coefficient mu), an open cell that moves (W_STILL MOVING) with its four faces unlocked, which
-    friction does not stop in the stage, thicker than 10^4 h_dry after the stage, with h >= 0 and a finite state
-    that still moves (with the slope-break momentum added as the general path adds it). It writes (m, px, py)_out as `stage_update` does
+    friction does not stop in the stage, with no slope-break momentum (W_PLANAR 1, or `turn` false), thicker
+    than 10^4 h_dry after the stage, with h >= 0 and a finite state that still moves. It writes (m, px, py)_out as `stage_update` does
     and general[i] = 0 for these cells, else 1: `stage_update` computes those on its general path, which
     overwrites the outputs (and counts the resting and the bad cells; a common cell is neither). Returns the
     number of cells a..b-1 left to the general path."""
@@ -1465,13 +1462,6 @@ def _update_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, a, b, 
         s_y = geo[GEO_SY, jc, i]
         qx, qy, g_n = _stage_momentum(px_a, py_a, w_a, w_b, px_b, py_b, work, geo, jc, i, js, iw, uxb[jc, i],
                                       uyb[jc, i], m_src, rx, ry, dt, g, curv, curv_force)
-        # the slope-break momentum of `hold_faces` where the cell's neighbours have other slopes (W_PLANAR 2; the
-        # turn pass has flagged every open computed cell)
-        bend = turn & (planar[jc, i] != 1.0)
-        turn_x = work[W_TX, jc, i]
-        turn_y = work[W_TY, jc, i]
-        qx = qx + w_b * turn_x if bend else qx
-        qy = qy + w_b * turn_y if bend else qy
         proj = s_x * qx + s_y * qy
         q_mag = math.sqrt(qx * qx + qy * qy + proj * proj)
         target = c * q_mag
@@ -1482,7 +1472,7 @@ def _update_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, a, b, 
         # (& and |, not and / or: a load behind a short-circuit test is conditional, a masked load in SIMD)
         open_faces = (lx[jc, iw] == 0.0) & (lx[jc, i] == 0.0) & (ly[js, i] == 0.0) & (ly[jc, i] == 0.0)
         common = ((geo[GEO_OPEN, jc, i] != 0.0) & (m_stage >= 0.0) & (still[jc, i] == MOVING) & open_faces
-                  & (q_mag > 0.0) & (s_new >= 0.0)
+                  & ((not turn) | (planar[jc, i] == 1.0)) & (q_mag > 0.0) & (s_new >= 0.0)
                   & (m_src > 0.0) & (m_new * c > dry) & (m_new * c >= 1e4 * dry) & (m_new >= 0.0)
                   & ((qx_new != 0.0) | (qy_new != 0.0))
                   & is_finite(m_new) & is_finite(qx_new) & is_finite(qy_new))
