@@ -440,19 +440,37 @@ def _flux_select(ml, ul, tl, mr, ur, tr, m1, m2, o1, o2, k_face, p_coef, chi):
     The normal block is core.riemann.hll_flux written without branches: every case is evaluated and the one
     hll_flux's branches take is selected, with the same arithmetic, so the result is bit-for-bit hll_flux's
     (values of the cases not taken, including divisions by zero, are discarded). A loop over faces of this
-    vectorises (SIMD); the 1D solver keeps the branching hll_flux."""
+    vectorises (SIMD); the 1D solver keeps the branching hll_flux. `_flux_row` computes the same in two loops
+    (`_face_speeds`, then `_flux_of_speeds`)."""
+    s_left, s_right = _face_speeds(ml, ul, mr, ur, o1, o2, k_face, chi)
+    return _flux_of_speeds(ml, ul, tl, mr, ur, tr, m1, m2, o1, o2, k_face, p_coef, chi, s_left, s_right)
+
+
+@njit(inline="always", cache=True, error_model="numpy")
+def _mirrored(ml, ul, tl, mr, ur, tr, o1, o2):
+    """The face states of `_flux_select` with a closed side replaced by the open side's state mirrored."""
     closed1 = o1 == 0.0
     closed2 = o2 == 0.0
     mirror2 = closed2 and not closed1
-    ml_ = mr if closed1 else ml
-    ul_ = -ur if closed1 else ul
-    tl_ = tr if closed1 else tl
-    mr_ = ml if mirror2 else mr
-    ur_ = -ul if mirror2 else ur
-    tr_ = tl if mirror2 else tr
+    return ((mr if closed1 else ml), (-ur if closed1 else ul), (tr if closed1 else tl), (ml if mirror2 else mr),
+            (-ul if mirror2 else ur), (tl if mirror2 else tr))
+
+
+@njit(inline="always", cache=True, error_model="numpy")
+def _face_speeds(ml, ul, mr, ur, o1, o2, k_face, chi):
+    """HLL's (s_left, s_right) of `_flux_select`: core.riemann.hll_wave_speeds of the mirrored face states."""
+    ml_, ul_, _, mr_, ur_, _ = _mirrored(ml, ul, 0.0, mr, ur, 0.0, o1, o2)
+    return hll_wave_speeds(ml_, ul_, mr_, ur_, k_face, chi)
+
+
+@njit(inline="always", cache=True, error_model="numpy")
+def _flux_of_speeds(ml, ul, tl, mr, ur, tr, m1, m2, o1, o2, k_face, p_coef, chi, s_left, s_right):
+    """`_flux_select` given its wave speeds (`_face_speeds`)."""
+    closed1 = o1 == 0.0
+    closed2 = o2 == 0.0
+    ml_, ul_, tl_, mr_, ur_, tr_ = _mirrored(ml, ul, tl, mr, ur, tr, o1, o2)
     zero = (closed1 and closed2) or (m1 <= 0.0 and m2 <= 0.0)
     # hll_flux(ml_, ul_, mr_, ur_, k_face, chi)
-    s_left, s_right = hll_wave_speeds(ml_, ul_, mr_, ur_, k_face, chi)
     q_left = ml_ * ul_
     q_right = mr_ * ur_
     f_left = chi * q_left * ul_ + 0.5 * k_face * ml_ * ml_
@@ -485,14 +503,22 @@ def _flux_row(ml, ul, tl, mr, ur, tr, m1, m2, o1, o2, kf, pf, fm_out, fn_out, ft
     """Fluxes of the faces a..b-1 of one row: face i between the left state (ml, ul, tl)[i] (cell m1[i], open
     o1[i]) and the right state (mr, ur, tr)[i + shift] (cell m2[i + shift], open o2[i + shift]), face
     coefficients kf[i], pf[i]; (fm, fn, ft)_out[i] and speed[i] (the largest speed, reduced by the caller).
-    A separate (not inlined) function of 1D rows, so that the loop vectorises."""
+    A separate (not inlined) function of 1D rows, so that the loop vectorises. Two loops: the wave speeds
+    (into fm_out, fn_out), then the fluxes from them, which splits each face's chain of dependent square roots
+    and division (one loop: 7.5 ns a face on a row in cache, two: 7.15)."""
     for k in range(b - a):
         # unsigned indices: numba tests a signed index for a negative (wrap-around) value at every access, which
         # stops the loop from vectorising when a is not a constant (1.66x on this loop at first order)
         i = np.uint64(a + k)
         c = np.uint64(a + k + shift)
-        fm, fn, ft, sp = _flux_select(ml[i], ul[i], tl[i], mr[c], ur[c], tr[c], m1[i], m2[c], o1[i], o2[c], kf[i],
-                                      pf[i], chi)
+        fm_out[i], fn_out[i] = _face_speeds(ml[i], ul[i], mr[c], ur[c], o1[i], o2[c], kf[i], chi)
+    for k in range(b - a):
+        i = np.uint64(a + k)
+        c = np.uint64(a + k + shift)
+        s_left = fm_out[i]
+        s_right = fn_out[i]
+        fm, fn, ft, sp = _flux_of_speeds(ml[i], ul[i], tl[i], mr[c], ur[c], tr[c], m1[i], m2[c], o1[i], o2[c], kf[i],
+                                         pf[i], chi, s_left, s_right)
         fm_out[i] = fm
         fn_out[i] = fn
         ft_out[i] = ft
