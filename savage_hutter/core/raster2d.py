@@ -47,8 +47,9 @@ Discretisation
 - Finite volumes on the raster, one cell per grid node, two ghost cells per side. Per face direction a
   1D Riemann problem in (m, P_n, P_t): its (m, P_n) block is the 1D system with pressure coefficient
   k_f = a_nn K g c_f^2 (a = G^-1 at the face, from the face-mean slope), solved with the arithmetic of
-  core.riemann.hll_flux (`_flux_select`: the same HLL with Davis and dry-front speeds as 1D); the transverse momentum is upwinded with the mass
-  flux (its wave is the contact, u_n) and carries the off-diagonal pressure a_nt Pi (central).
+  core.riemann.hll_flux (`_flux_select`: the same HLL with Davis and dry-front speeds as 1D); the transverse
+  momentum is upwinded with the mass flux (its wave is the contact, u_n) and carries the off-diagonal pressure
+  a_nt Pi (central).
 - The topography enters only through the cell metric (s, c, H): there is no bed offset left to
   reconstruct, so the hydrostatic reconstruction of 1D reduces to the identity. The equilibria that
   matter (a uniform sliding layer on a plane, material held by friction) are preserved exactly:
@@ -1456,10 +1457,11 @@ def _update_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, a, b, 
     branches, so that the loop vectorises (stage_update 2.1x at 600 x 600, order 1): in a Coulomb run
     (friction coefficient mu), an open cell that moves (W_STILL MOVING) with its four faces unlocked, which
     friction does not stop in the stage, with no slope-break momentum (W_PLANAR 1, or `turn` false), thicker
-    than 10^4 h_dry after the stage, with h >= 0 and a finite state that still moves. It writes (m, px, py)_out as `stage_update` does
-    and general[i] = 0 for these cells, else 1: `stage_update` computes those on its general path, which
-    overwrites the outputs (and counts the resting and the bad cells; a common cell is neither). Returns the
-    number of cells a..b-1 left to the general path."""
+    than 10^4 h_dry after the stage, with h >= 0 and a finite state that still moves. It writes (m, px, py)_out
+    as `stage_update` does and general[i] = 0 for these cells, else 1: `stage_update` computes those on its
+    general path, which overwrites the outputs (and counts the resting and the bad cells; a common cell is
+    neither). Returns the number of cells a..b-1 left to the general path. (Adding the slope-break momentum
+    here, as W_TX / W_TY, two more arrays in the loop, stopped LLVM from vectorising it: 2.4x slower.)"""
     lx = work[W_LX]
     ly = work[W_LY]
     still = work[W_STILL]
