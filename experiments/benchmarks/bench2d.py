@@ -191,9 +191,18 @@ def bench_throughput(quick: bool, c_exe: Path | None) -> dict:
             rows.append({"case": label, "n": n, "order": order, "steps": run.steps, "wall_s": wall, "cpu_s": cpu,
                          "rate_wall": n * n * run.steps / wall, "rate_cpu": n * n * run.steps / cpu,
                          "wet_end": wet_end, "box_fraction_end": box_cells / (n * n)})
+            if wet:
+                # the same number of steps after one untimed step: what the steps of a long run cost, without the
+                # first step from rest (every resting cell tested as a step in the bed) and the first touch of the
+                # run's fresh arrays
+                f_wall, f_cpu, _ = timed_steps(lambda: plane_scene(n, order, wet, threads=1), steps, repeats, skip=1)
+                rows[-1].update(flow_wall_s=f_wall, flow_rate_wall=n * n * steps / f_wall,
+                                flow_rate_cpu=n * n * steps / f_cpu)
+            flowing = (f"; flowing {rows[-1]['flow_rate_wall'] / 1e6:.1f} M/s (wall) "
+                       f"{rows[-1]['flow_rate_cpu'] / 1e6:.1f} M/s (cpu)" if wet else "")
             print(f"  {label:30s} n={n} order={order} steps={run.steps} wall={fmt_time(wall)} cpu={fmt_time(cpu)} "
                   f"{rows[-1]['rate_wall'] / 1e6:6.1f} M/s (wall) {rows[-1]['rate_cpu'] / 1e6:6.1f} M/s (cpu) "
-                  f"wet {100 * wet_end:.1f} %", flush=True)
+                  f"wet {100 * wet_end:.1f} %{flowing}", flush=True)
     c_row = None
     if c_exe is not None:
         steps = rows[0]["steps"]
@@ -224,18 +233,23 @@ def markdown_throughput(res: dict, info: str, c_info: str, quick: bool) -> str:
              "on a 30 deg plane falling towards azimuth 30 deg, Coulomb 20 deg, outflow edges, order 2 with minmod. "
              "Rates count every cell of the grid (on the mostly dry grid, the cells outside the wet box cost "
              "nothing). `cpu` rates use the process CPU time, `wall` rates the wall time; the machine is shared "
-             "with other engineers' test runs, so the wall time includes waiting for a core.", "",
-             "| case | cells | order | steps | wet at end (%) | box at end (%) | wall time | M cell-updates/s (wall) | M cell-updates/s (cpu) |",
-             "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             "with other engineers' test runs, so the wall time includes waiting for a core. The runs start at "
+             "t = 0 of a fresh run, so they include its first step from rest (every resting cell is tested as a "
+             "step in the bed) and the first touch of its fresh arrays; `flowing` is the same number of steps after "
+             "one untimed step, what the steps of a long run cost.", "",
+             "| case | cells | order | steps | wet at end (%) | box at end (%) | wall time | M cell-updates/s (wall) | "
+             "M cell-updates/s (cpu) | flowing: M cell-updates/s (cpu) |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
+        flowing = f"{r['flow_rate_cpu'] / 1e6:.1f}" if "flow_rate_cpu" in r else "-"
         lines.append(f"| {r['case']} | {r['n']}x{r['n']} | {r['order']} | {r['steps']} | {100 * r['wet_end']:.1f} | "
                      f"{100 * r['box_fraction_end']:.1f} | {fmt_time(r['wall_s'])} | {r['rate_wall'] / 1e6:.1f} | "
-                     f"{r['rate_cpu'] / 1e6:.1f} |")
+                     f"{r['rate_cpu'] / 1e6:.1f} | {flowing} |")
     wet1, wet2 = rows[0], rows[1]
     if c is not None:
         lines.append(f"| C reference (bare 1st-order HLL + Coulomb, flat metric) | {res['n_wet']}x{res['n_wet']} | 1 | "
                      f"{c['steps']} | 100 | - | {fmt_time(c['wall_s'])} | {c['updates_per_s'] / 1e6:.1f} | "
-                     f"{c['rate_cpu'] / 1e6:.1f} |")
+                     f"{c['rate_cpu'] / 1e6:.1f} | - |")
     lines += ["", "Ratios (same run):", ""]
     if c is not None:
         lines.append(f"- project first order / C reference: {wet1['rate_cpu'] / c['rate_cpu']:.2f} (cpu), "
@@ -244,6 +258,10 @@ def markdown_throughput(res: dict, info: str, c_info: str, quick: bool) -> str:
         lines.append(f"- C reference skipped: {c_info}.")
     lines.append(f"- project first order, absolute: {wet1['rate_cpu'] / 1e6:.1f} M cell-updates/s per core (cpu), "
                  f"{wet1['rate_wall'] / 1e6:.1f} (wall); target >= 50.")
+    if "flow_rate_cpu" in wet1:
+        ratio = f", {wet1['flow_rate_cpu'] / c['rate_cpu']:.2f} of the C reference" if c is not None else ""
+        lines.append(f"- flowing steps alone, first order: {wet1['flow_rate_cpu'] / 1e6:.1f} M cell-updates/s per core "
+                     f"(cpu){ratio}; second order {wet2['flow_rate_cpu'] / 1e6:.1f}.")
     lines.append(f"- second order / first order: {wet2['rate_cpu'] / wet1['rate_cpu']:.2f} (cpu), "
                  f"{wet2['rate_wall'] / wet1['rate_wall']:.2f} (wall); target >= 0.3.")
     mem, out = res["memory"], res["output"]
