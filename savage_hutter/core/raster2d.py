@@ -906,16 +906,15 @@ def _turn_inflow(f, ux, uy, sx_d, sy_d, sx, sy):
     the curvature term in the constraint force (curvature mode 2), applied where the slope change is seen,
     at the face a mass crosses, instead of through the cell Hessian, which on rough DEMs does not match the
     slope change of a transit (mode 2 injects energy there). Zero between cells whose slopes agree to 1e-12
-    (a plane, whose cell slopes differ by rounding: gamma - 1 would be below the round-off of the update)."""
-    if f <= 0.0 or _same_slope(sx_d, sy_d, sx, sy):
-        return 0.0, 0.0
+    (a plane, whose cell slopes differ by rounding: gamma - 1 would be below the round-off of the update).
+    Written without branches, for the vectorised loop of `_turn_row`: the zero cases are selected after the
+    arithmetic (values computed there, divisions by zero included, are discarded)."""
     pd = sx_d * ux + sy_d * uy
     pc = sx * ux + sy * uy
     base = ux * ux + uy * uy
-    if pd == pc or base == 0.0:
-        return 0.0, 0.0
     gamma = math.sqrt((base + pd * pd) / (base + pc * pc))
-    return f * (gamma - 1.0) * ux, f * (gamma - 1.0) * uy
+    zero = (f <= 0.0) | _same_slope(sx_d, sy_d, sx, sy) | (pd == pc) | (base == 0.0)
+    return (0.0 if zero else f * (gamma - 1.0) * ux), (0.0 if zero else f * (gamma - 1.0) * uy)
 
 
 @njit(inline="always", cache=True, error_model="numpy")
@@ -1232,29 +1231,47 @@ def _planar_flag(sx, sy, j, i):
 def _turn_row(lx, ly, fxm, fym, ux, uy, sx, sy, open_, planar, turn_x, turn_y, j, a, b, rx, ry, chi):
     """The slope-break momentum (x, y) over w_b of the cells a..b-1 of row j in a stage, into turn_x / turn_y:
     `_turn_inflow` of the mass fluxes of each cell's four faces (`_cell_mass_fluxes`; rx = dt/dx, ry = dt/dy),
-    the pairs of faces summed first, so that a mirrored or transposed stencil rounds alike. Cells whose four
-    neighbours share their slope (W_PLANAR 1, found at the first visit, `_planar_flag`) are skipped. A row
-    function, called by `hold_faces`: one compiled copy, one call per row."""
+    the pairs of faces summed first, so that a mirrored or transposed stencil rounds alike. Only the open cells
+    whose neighbours have other slopes (W_PLANAR 2) are read by `stage_update`; the flags are set at the first
+    visit (`_planar_flag`). A row without such cells is skipped; in the others every cell is computed, without
+    branches (`_turn_inflow`), so that the loop vectorises, and the values of the other cells are not
+    read. A row function, called by `hold_faces`: one compiled copy, one call per row."""
     j = max(j, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
+    bent = 0
     for col in range(a, b):
         i = max(col, 1)
-        if open_[j, i] == 0.0:
-            continue
         flag = planar[j, i]
-        if flag == 0.0:
+        if flag == 0.0 and open_[j, i] != 0.0:
             flag = _planar_flag(sx, sy, j, i)
             planar[j, i] = flag
-        if flag == 1.0:
-            continue  # no slope break here (`stage_update` reads the flag)
-        s_x = sx[j, i]
-        s_y = sy[j, i]
-        f_w, f_e, f_s, f_n = _cell_mass_fluxes(lx, ly, fxm, fym, j, i)
-        wx, wy = _turn_inflow(f_w, ux[j, i - 1], uy[j, i - 1], sx[j, i - 1], sy[j, i - 1], s_x, s_y)
-        ex, ey = _turn_inflow(-f_e, ux[j, i + 1], uy[j, i + 1], sx[j, i + 1], sy[j, i + 1], s_x, s_y)
-        tsx, tsy = _turn_inflow(f_s, ux[j - 1, i], uy[j - 1, i], sx[j - 1, i], sy[j - 1, i], s_x, s_y)
-        tnx, tny = _turn_inflow(-f_n, ux[j + 1, i], uy[j + 1, i], sx[j + 1, i], sy[j + 1, i], s_x, s_y)
-        turn_x[j, i] = chi * (rx * (wx + ex) + ry * (tsx + tnx))
-        turn_y[j, i] = chi * (rx * (wy + ey) + ry * (tsy + tny))
+        bent += 1 if flag == 2.0 and open_[j, i] != 0.0 else 0
+    if bent == 0:
+        return
+    jc = np.uint64(j)
+    js = np.uint64(j - 1)
+    jn = np.uint64(j + 1)
+    for k in range(b - a):
+        # unsigned indices: no wrap-around test per access (see `_flux_row`); every value loaded before it is
+        # selected (a load behind a test is a masked load in SIMD)
+        i = np.uint64(a + k)
+        iw = np.uint64(a + k - 1)
+        ie = np.uint64(a + k + 1)
+        s_x = sx[jc, i]
+        s_y = sy[jc, i]
+        f_w = fxm[jc, iw]
+        f_e = fxm[jc, i]
+        f_s = fym[js, i]
+        f_n = fym[jc, i]
+        f_w = 0.0 if lx[jc, iw] != 0.0 else f_w  # (`_cell_mass_fluxes`)
+        f_e = 0.0 if lx[jc, i] != 0.0 else f_e
+        f_s = 0.0 if ly[js, i] != 0.0 else f_s
+        f_n = 0.0 if ly[jc, i] != 0.0 else f_n
+        wx, wy = _turn_inflow(f_w, ux[jc, iw], uy[jc, iw], sx[jc, iw], sy[jc, iw], s_x, s_y)
+        ex, ey = _turn_inflow(-f_e, ux[jc, ie], uy[jc, ie], sx[jc, ie], sy[jc, ie], s_x, s_y)
+        tsx, tsy = _turn_inflow(f_s, ux[js, i], uy[js, i], sx[js, i], sy[js, i], s_x, s_y)
+        tnx, tny = _turn_inflow(-f_n, ux[jn, i], uy[jn, i], sx[jn, i], sy[jn, i], s_x, s_y)
+        turn_x[jc, i] = chi * (rx * (wx + ex) + ry * (tsx + tnx))
+        turn_y[jc, i] = chi * (rx * (wy + ey) + ry * (tsy + tny))
 
 
 @njit(**NO_NRT)
