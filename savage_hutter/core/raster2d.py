@@ -886,11 +886,17 @@ def _same_slope(sx_d, sy_d, sx, sy):
 
 
 @njit(inline="always", cache=True, error_model="numpy")
-def _cell_mass_fluxes(lx, ly, fxm, fym, j, i):
-    """The mass fluxes (west, east, south, north) through the four faces of cell (j, i) in this stage: the
-    face fluxes of `hold_faces`, zero across a locked face."""
-    return (0.0 if lx[j, i - 1] != 0.0 else fxm[j, i - 1], 0.0 if lx[j, i] != 0.0 else fxm[j, i],
-            0.0 if ly[j - 1, i] != 0.0 else fym[j - 1, i], 0.0 if ly[j, i] != 0.0 else fym[j, i])
+def _cell_mass_fluxes(lx, ly, fxm, fym, j, i, js, iw):
+    """The mass fluxes (west, east, south, north) through the four faces of cell (j, i), whose south row is
+    js = j - 1 and west column iw = i - 1 (given, so that the row functions can pass unsigned indices), in this
+    stage: the face fluxes of `hold_faces`, zero across a locked face. Every flux is loaded before it is
+    selected (a load behind a test is a masked load in a vectorised loop)."""
+    f_w = fxm[j, iw]
+    f_e = fxm[j, i]
+    f_s = fym[js, i]
+    f_n = fym[j, i]
+    return (0.0 if lx[j, iw] != 0.0 else f_w, 0.0 if lx[j, i] != 0.0 else f_e, 0.0 if ly[js, i] != 0.0 else f_s,
+            0.0 if ly[j, i] != 0.0 else f_n)
 
 
 @njit(inline="always", cache=True, error_model="numpy")
@@ -1251,21 +1257,13 @@ def _turn_row(lx, ly, fxm, fym, ux, uy, sx, sy, open_, planar, turn_x, turn_y, j
     js = np.uint64(j - 1)
     jn = np.uint64(j + 1)
     for k in range(b - a):
-        # unsigned indices: no wrap-around test per access (see `_flux_row`); every value loaded before it is
-        # selected (a load behind a test is a masked load in SIMD)
+        # unsigned indices: no wrap-around test per access (see `_flux_row`)
         i = np.uint64(a + k)
         iw = np.uint64(a + k - 1)
         ie = np.uint64(a + k + 1)
         s_x = sx[jc, i]
         s_y = sy[jc, i]
-        f_w = fxm[jc, iw]
-        f_e = fxm[jc, i]
-        f_s = fym[js, i]
-        f_n = fym[jc, i]
-        f_w = 0.0 if lx[jc, iw] != 0.0 else f_w  # (`_cell_mass_fluxes`)
-        f_e = 0.0 if lx[jc, i] != 0.0 else f_e
-        f_s = 0.0 if ly[js, i] != 0.0 else f_s
-        f_n = 0.0 if ly[jc, i] != 0.0 else f_n
+        f_w, f_e, f_s, f_n = _cell_mass_fluxes(lx, ly, fxm, fym, jc, i, js, iw)
         wx, wy = _turn_inflow(f_w, ux[jc, iw], uy[jc, iw], sx[jc, iw], sy[jc, iw], s_x, s_y)
         ex, ey = _turn_inflow(-f_e, ux[jc, ie], uy[jc, ie], sx[jc, ie], sy[jc, ie], s_x, s_y)
         tsx, tsy = _turn_inflow(f_s, ux[js, i], uy[js, i], sx[js, i], sy[js, i], s_x, s_y)
@@ -1602,7 +1600,7 @@ def stage_update(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, dt, geo, work, box,
                 px_out[j, i] = 0.0
                 py_out[j, i] = 0.0
                 continue
-            f_w, f_e, f_s, f_n = _cell_mass_fluxes(lx, ly, fxm, fym, j, i)
+            f_w, f_e, f_s, f_n = _cell_mass_fluxes(lx, ly, fxm, fym, j, i, j - 1, i - 1)
             mb = m_b[j, i]
             if mb == 0.0 and m_a[j, i] == 0.0 and f_w == 0.0 and f_e == 0.0 and f_s == 0.0 and f_n == 0.0:
                 # an empty cell that stays empty (the general path below gives the same: m = 0, and the
