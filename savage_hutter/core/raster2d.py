@@ -127,6 +127,7 @@ from ..friction.dispatch import COULOMB, basal_stress, static_stress
 NG = 2
 HALO = 3
 ROW_BLOCK = 32  # rows per block of compute_fluxes (at least)
+PIPE_ROWS = 16  # rows per chunk of hold_and_update (at least; 4 or more: the chunk boundaries' rows)
 GHOST_READ = NG + 1  # fill_ghosts fills the edge ghosts within this many cells of the box
 G = 9.81
 
@@ -1383,86 +1384,36 @@ def _held_row(m, px, py, geo, work, j, a, b, y_face, any_rest, dx, dy, kk, g, la
             u_t[j, i], u_t[jn, i_n], f, f_n[j, i], f_t[j, i], chi)
 
 
-@njit(parallel=True, cache=True, error_model="numpy")
-def hold_faces(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, par, law, params, dt, limiter, any_rest, spans):
-    """Locks of the faces of the box for a stage of length dt, and the flux into held material.
+@njit(**KERNEL)
+def _still_flags_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, spans, j, law, params, any_rest, dt, dx, dy, g,
+                     curv, curv_force, dry):
+    """The still flags (`_cell_still`, into work[W_STILL]) of row j of the box plus one: under Coulomb friction
+    without resting material (no step faces), the computed cells on the branch-free path of `_still_row`, the
+    ring cells around them by `_still_cells_row`; otherwise every cell by `_still_cells_row`. One call per row
+    (the pass S of `hold_and_update`)."""
+    nx = m.shape[1]
+    ca, cb = _cell_span(spans, box, j)
+    ra, rb = _span(spans, SPAN_RING, j, max(box[2] - 1, 1), min(box[3] + 1, nx - 1))
+    common = law == COULOMB and not any_rest and cb > ca
+    if common:
+        _still_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, j, ca, cb, dt, dx, dy, g, curv, curv_force, params, dry)
+    _still_cells_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, j, ra, rb, ca, cb, common, any_rest, dt, dx, dy, g,
+                     curv, curv_force, law, params, dry)
 
-    Runs after `compute_fluxes` of the same state (uses its film velocities and edits its fluxes): the still
-    flags of the cells of the box plus one (`_cell_still`, in work[W_STILL]), then per face the lock flag in
-    work[W_LX] / work[W_LY] and the fluxes of `_hold_face`. The criterion is evaluated only at faces with a
-    still cell, so a flow that moves everywhere pays one test per cell. With par[P_TURN] = 1, last, the
-    slope-break momentum of each cell from the final mass fluxes (`_turn_inflow`, in work[W_TX] / work[W_TY],
-    over w_b), which `stage_update` adds before the friction projection."""
-    ny, nx = m.shape
-    j0, j1, i0, i1 = box[0], box[1], box[2], box[3]
-    dx = par[P_DX]
-    dy = par[P_DY]
-    dry = par[P_DRY]
-    chi = par[P_CHI]
-    kk = par[P_K]
-    g = par[P_G]
-    curv = 1.0 if par[P_CURV] >= 1.0 else 0.0
-    curv_force = 1.0 if par[P_CURV] >= 2.0 else 0.0
-    ux = work[W_UX]
-    uy = work[W_UY]
-    # with any_rest (the state may hold wet cells at rest): the step flags of the resting cells of the box
-    # (`_step_holds`, from the flags of the stage before in W_STEP) into W_STEP_ALT (valid on resting cells only)
-    step = work[W_STEP]
-    fresh = work[W_STEP_ALT]
-    # with any_rest: the static criterion of the faces with a resting cell on a side, over the faces of the box that
-    # the held test below visits (the same ranges), for it, `_step_holds` and the step faces (`_rest_criteria_row`;
-    # the held test computes the others where it needs them)
-    # (the passes for resting material sit under `if any_rest:`: numba runs a prange whose bounds are a conditional
-    # expression serially, which it did with these two until session 10)
-    if any_rest:
-        for row in prange(j0 - 1, j1):
-            j = max(row, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
-            ca, cb = _cell_span(spans, box, j)
-            if j >= j0 and cb > ca:
-                _rest_criteria_row(m, px, py, geo, work, j, ca - 1, cb, False, dx, dy, kk, g, law, params, dry)
-            na, nb = _cell_span(spans, box, j + 1)
-            ya, yb = _hull(ca, cb, na, nb, na, nb)
-            _rest_criteria_row(m, px, py, geo, work, j, ya, yb, True, dx, dy, kk, g, law, params, dry)
-        for row in prange(j0, j1):
-            j = max(row, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
-            ca, cb = _cell_span(spans, box, j)
-            _step_holds_row(m, px, py, px_a, py_a, w_a, w_b, ux, uy, geo, work, step, j, ca, cb, dt, dx, dy, g,
-                            curv, curv_force, law, params, dry, limiter, chi, fresh)
-        # copy the flags into W_STEP for the next stage (zero on the other cells of the box), and give the faces to
-        # resting neighbours that friction holds as steps (`_step_holds`) and that are steps for the cell
-        # (`_step_face`) the wall flux and a mark (STEP_NEW_*, which the held test below reads); only the pressing
-        # cell writes a step face (the resting side's `_cell_still` reads no fluxes, and a resting cell presses
-        # only against thicker ones). A loop of its own (`_step_faces_row`).
-        for row in prange(j0, j1):
-            _step_faces_row(m, px, py, geo, work, row, i0, i1, dry, limiter, chi)
-    for row in prange(max(j0 - 1, 1), min(j1 + 1, ny - 1)):
-        j = max(row, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
-        ca, cb = _cell_span(spans, box, j)
-        ra, rb = _span(spans, SPAN_RING, j, max(i0 - 1, 1), min(i1 + 1, nx - 1))
-        # Coulomb without resting material (no step faces): the computed cells of the row on the branch-free
-        # path of `_still_row`, the ring cells below
-        common = law == COULOMB and not any_rest and cb > ca
-        if common:
-            _still_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, j, ca, cb, dt, dx, dy, g, curv, curv_force, params,
-                       dry)
-        _still_cells_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, j, ra, rb, ca, cb, common, any_rest, dt, dx, dy, g,
-                         curv, curv_force, law, params, dry)
-    for row in prange(j0 - 1, j1):
-        j = max(row, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
-        ca, cb = _cell_span(spans, box, j)
-        if j >= j0 and cb > ca:
-            _held_row(m, px, py, geo, work, j, ca - 1, cb, False, any_rest, dx, dy, kk, g, law, params, dry, chi)
+
+@njit(**KERNEL)
+def _held_faces_row(m, px, py, geo, work, box, spans, j, x_faces, y_faces, any_rest, dx, dy, kk, g, law, params, dry,
+                    chi):
+    """The held test (`_held_row`) of the x-faces of row j of the box (x_faces; the faces of its computed cells
+    and the one west of them) and of the y-faces between rows j and j + 1 (y_faces; over the computed cells of
+    both rows). One call per row (the pass H of `hold_and_update`)."""
+    ca, cb = _cell_span(spans, box, j)
+    if x_faces and j >= box[0] and cb > ca:
+        _held_row(m, px, py, geo, work, j, ca - 1, cb, False, any_rest, dx, dy, kk, g, law, params, dry, chi)
+    if y_faces:
         na, nb = _cell_span(spans, box, j + 1)
         ya, yb = _hull(ca, cb, na, nb, na, nb)
         _held_row(m, px, py, geo, work, j, ya, yb, True, any_rest, dx, dy, kk, g, law, params, dry, chi)
-    if par[P_TURN] != 0.0:
-        # the slope break (`_turn_inflow`) from the stage's final mass fluxes, for `stage_update`
-        rx = dt / dx
-        ry = dt / dy
-        for j in prange(j0, j1):
-            ca, cb = _cell_span(spans, box, j)
-            _turn_row(work[W_LX], work[W_LY], work[W_FXM], work[W_FYM], ux, uy, geo[GEO_SX], geo[GEO_SY], geo[GEO_OPEN],
-                      work[W_PLANAR], work[W_TX], work[W_TY], j, ca, cb, rx, ry, chi)
 
 
 @njit(**KERNEL)
@@ -1537,19 +1488,17 @@ def _clear_cells(m_out, px_out, py_out, j, a, b):
         py_out[j, i] = 0.0
 
 
-@njit(parallel=True, cache=True, error_model="numpy")
-def stage_update(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, dt, geo, work, box, par, law, params,
-                 m_out, px_out, py_out, bad_rows, rest_rows, spans):
-    """One stage U_out = w_a U_a + w_b (U_b + dt L(U_b)) with the implicit friction projection.
-
-    Per row, the cells of the common case (moving, unlocked, Coulomb, thick) go through the branch-free row
-    function `_update_row`, and the others through the general loop below; both give the same bits.
-
-    Uses the fluxes, locks and film velocities of `compute_fluxes(U_b)`. Returns the number of cells with
-    h < 0 beyond round-off, plus 10^9 per non-finite value. Updates the computed cells of `set_spans`
-    (SPAN_CELLS); the other cells of the box within SPAN_READ, which the next stage reads, are dry at rest and
-    get zeros."""
-    j0, j1, i0, i1 = box[0], box[1], box[2], box[3]
+@njit(**KERNEL)
+def _update_cells_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, dt, geo, work, box, par, law, params, m_out,
+                      px_out, py_out, spans, j):
+    """The stage U_out = w_a U_a + w_b (U_b + dt L(U_b)) with the implicit friction projection on row j of the box
+    (the pass U of `hold_and_update`), from the fluxes, locks and film velocities of `compute_fluxes(U_b)` and
+    the held test. The common cells of the row (moving, unlocked, Coulomb, thick) go through the branch-free row
+    function `_update_row`, the others through the general loop below; both give the same bits. Updates the
+    computed cells of `set_spans` (SPAN_CELLS); the other cells of the row within SPAN_READ, which the next stage
+    reads, are dry at rest and get zeros. Returns (bad, resting): the number of cells with h < 0 beyond round-off
+    plus 10^9 per non-finite value, and the number of wet cells at rest (P = 0) after the stage."""
+    i0, i1 = box[2], box[3]
     dx = par[P_DX]
     dy = par[P_DY]
     dry = par[P_DRY]
@@ -1573,122 +1522,252 @@ def stage_update(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, dt, geo, work, box,
     uxb = work[W_UX]
     uyb = work[W_UY]
     still = work[W_STILL]
-    for row in prange(j0, j1):
-        j = max(row, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
-        bad = 0
-        resting = 0
-        ca, cb = _cell_span(spans, box, j)
-        ra, rb = _span(spans, SPAN_READ, j, i0, i1)
-        # the common cells of the row on a branch-free path (`_update_row`), the others below
-        general = np.ones(rb, dtype=np.int8)
-        left = cb - ca
-        if cb > ca and law == COULOMB:
-            left = _update_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, ca, cb, rx, ry, dt, g, curv,
-                               curv_force, level, tau, params[0], turn, dry, m_out, px_out, py_out, general)
-        if left == 0:
-            # every computed cell of the row took the common path: the loop below has only the cells outside
-            # them to clear (as it would), and no counts
-            _clear_cells(m_out, px_out, py_out, j, ra, min(ca, rb))
-            _clear_cells(m_out, px_out, py_out, j, max(cb, ra), rb)
-            ra = rb
-        for col in range(ra, rb):
-            i = max(col, 1)
-            if general[i] == 0:
-                continue
-            if open_[j, i] == 0.0 or i < ca or i >= cb:
-                m_out[j, i] = 0.0
-                px_out[j, i] = 0.0
-                py_out[j, i] = 0.0
-                continue
-            f_w, f_e, f_s, f_n = _cell_mass_fluxes(lx, ly, fxm, fym, j, i, j - 1, i - 1)
-            mb = m_b[j, i]
-            if mb == 0.0 and m_a[j, i] == 0.0 and f_w == 0.0 and f_e == 0.0 and f_s == 0.0 and f_n == 0.0:
-                # an empty cell that stays empty (the general path below gives the same: m = 0, and the
-                # momentum of a cell with h <= dry is zeroed)
-                m_out[j, i] = 0.0
-                px_out[j, i] = 0.0
-                py_out[j, i] = 0.0
-                continue
-            m_stage = mb - (rx * (f_e - f_w) + ry * (f_n - f_s))
-            if m_stage < 0.0:
-                scale = mb + rx * (abs(f_e) + abs(f_w)) + ry * (abs(f_n) + abs(f_s))
-                if m_stage > -1e-12 * scale:
-                    m_stage = 0.0
-            m_new = w_a * m_a[j, i] + w_b * m_stage
-            m_src = mb + level * (m_stage - mb)
-            c = cc[j, i]
-            s_x = sx[j, i]
-            s_y = sy[j, i]
-            pxb = px_b[j, i]
-            pyb = py_b[j, i]
-            at_rest = pxb == 0.0 and pyb == 0.0
-            if (still[j, i] != MOVING and lx[j, i - 1] != 0.0 and lx[j, i] != 0.0 and ly[j - 1, i] != 0.0
-                    and ly[j, i] != 0.0):
-                # held: at rest or stopped by this stage, and friction holds it across all four faces
+    j = max(j, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
+    bad = 0
+    resting = 0
+    ca, cb = _cell_span(spans, box, j)
+    ra, rb = _span(spans, SPAN_READ, j, i0, i1)
+    # the common cells of the row on a branch-free path (`_update_row`), the others below
+    general = np.ones(rb, dtype=np.int8)
+    left = cb - ca
+    if cb > ca and law == COULOMB:
+        left = _update_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, ca, cb, rx, ry, dt, g, curv,
+                           curv_force, level, tau, params[0], turn, dry, m_out, px_out, py_out, general)
+    if left == 0:
+        # every computed cell of the row took the common path: the loop below has only the cells outside
+        # them to clear (as it would), and no counts
+        _clear_cells(m_out, px_out, py_out, j, ra, min(ca, rb))
+        _clear_cells(m_out, px_out, py_out, j, max(cb, ra), rb)
+        ra = rb
+    for col in range(ra, rb):
+        i = max(col, 1)
+        if general[i] == 0:
+            continue
+        if open_[j, i] == 0.0 or i < ca or i >= cb:
+            m_out[j, i] = 0.0
+            px_out[j, i] = 0.0
+            py_out[j, i] = 0.0
+            continue
+        f_w, f_e, f_s, f_n = _cell_mass_fluxes(lx, ly, fxm, fym, j, i, j - 1, i - 1)
+        mb = m_b[j, i]
+        if mb == 0.0 and m_a[j, i] == 0.0 and f_w == 0.0 and f_e == 0.0 and f_s == 0.0 and f_n == 0.0:
+            # an empty cell that stays empty (the general path below gives the same: m = 0, and the
+            # momentum of a cell with h <= dry is zeroed)
+            m_out[j, i] = 0.0
+            px_out[j, i] = 0.0
+            py_out[j, i] = 0.0
+            continue
+        m_stage = mb - (rx * (f_e - f_w) + ry * (f_n - f_s))
+        if m_stage < 0.0:
+            scale = mb + rx * (abs(f_e) + abs(f_w)) + ry * (abs(f_n) + abs(f_s))
+            if m_stage > -1e-12 * scale:
+                m_stage = 0.0
+        m_new = w_a * m_a[j, i] + w_b * m_stage
+        m_src = mb + level * (m_stage - mb)
+        c = cc[j, i]
+        s_x = sx[j, i]
+        s_y = sy[j, i]
+        pxb = px_b[j, i]
+        pyb = py_b[j, i]
+        at_rest = pxb == 0.0 and pyb == 0.0
+        if (still[j, i] != MOVING and lx[j, i - 1] != 0.0 and lx[j, i] != 0.0 and ly[j - 1, i] != 0.0
+                and ly[j, i] != 0.0):
+            # held: at rest or stopped by this stage, and friction holds it across all four faces
+            qx = 0.0
+            qy = 0.0
+            g_n = 0.0
+        else:
+            qx, qy, g_n = _stage_momentum(px_a, py_a, w_a, w_b, px_b, py_b, work, geo, j, i, j - 1, i - 1,
+                                          uxb[j, i], uyb[j, i], m_src, rx, ry, dt, g, curv, curv_force)
+            if turn and work[W_PLANAR, j, i] != 1.0:
+                qx += w_b * work[W_TX, j, i]
+                qy += w_b * work[W_TY, j, i]
+            # a step face (`_step_face`) takes any push of the pressed cell into it, and so does a wall for a
+            # cell that the held test holds (`_cell_still`) but whose faces are not all locked: the momentum
+            # is the held test's
+            held = still[j, i] == HELD
+            if ((qx > 0.0 and (lx[j, i] == STEP_LEFT or (held and open_[j, i + 1] == 0.0)))
+                    or (qx < 0.0 and (lx[j, i - 1] == STEP_RIGHT or (held and open_[j, i - 1] == 0.0)))):
                 qx = 0.0
+            if ((qy > 0.0 and (ly[j, i] == STEP_LEFT or (held and open_[j + 1, i] == 0.0)))
+                    or (qy < 0.0 and (ly[j - 1, i] == STEP_RIGHT or (held and open_[j - 1, i] == 0.0)))):
                 qy = 0.0
-                g_n = 0.0
+        # tangent momentum per unit bed area: c m |V| with |V|^2 = |U|^2 + (s.U)^2
+        proj = s_x * qx + s_y * qy
+        q_mag = math.sqrt(qx * qx + qy * qy + proj * proj)
+        if q_mag > 0.0:
+            target = c * q_mag
+            if law == COULOMB:
+                # the projection in closed form (Coulomb's stress does not depend on the speed, so the
+                # root is explicit; the static and dynamic thresholds coincide)
+                s_new = target - tau * params[0] * g_n * c * m_src
+                if s_new < 0.0 or m_src <= 0.0:
+                    s_new = 0.0 if m_src > 0.0 else target
             else:
-                qx, qy, g_n = _stage_momentum(px_a, py_a, w_a, w_b, px_b, py_b, work, geo, j, i, j - 1, i - 1,
-                                              uxb[j, i], uyb[j, i], m_src, rx, ry, dt, g, curv, curv_force)
-                if turn and work[W_PLANAR, j, i] != 1.0:
-                    qx += w_b * work[W_TX, j, i]
-                    qy += w_b * work[W_TY, j, i]
-                # a step face (`_step_face`) takes any push of the pressed cell into it, and so does a wall for a
-                # cell that the held test holds (`_cell_still`) but whose faces are not all locked: the momentum
-                # is the held test's
-                held = still[j, i] == HELD
-                if ((qx > 0.0 and (lx[j, i] == STEP_LEFT or (held and open_[j, i + 1] == 0.0)))
-                        or (qx < 0.0 and (lx[j, i - 1] == STEP_RIGHT or (held and open_[j, i - 1] == 0.0)))):
-                    qx = 0.0
-                if ((qy > 0.0 and (ly[j, i] == STEP_LEFT or (held and open_[j + 1, i] == 0.0)))
-                        or (qy < 0.0 and (ly[j - 1, i] == STEP_RIGHT or (held and open_[j - 1, i] == 0.0)))):
-                    qy = 0.0
-            # tangent momentum per unit bed area: c m |V| with |V|^2 = |U|^2 + (s.U)^2
+                s_new = project_momentum(law, params, target, tau, c * m_src, c * m_new, g_n, at_rest)
+            ratio = s_new / target
+            qx *= ratio
+            qy *= ratio
+        if m_new * c <= dry:
+            qx = 0.0
+            qy = 0.0
+        elif (qx != 0.0 or qy != 0.0) and m_new * c < 1e4 * dry:
+            # speed bound in thin layers (h < 10^4 h_dry): no material outruns the fastest characteristic
+            # of its neighbourhood plus what gravity adds in the step. HLL does not bound the velocity, and
+            # in films next to a deposit its momentum diffusion (without matching mass) otherwise makes
+            # |V| arbitrary.
             proj = s_x * qx + s_y * qy
-            q_mag = math.sqrt(qx * qx + qy * qy + proj * proj)
-            if q_mag > 0.0:
-                target = c * q_mag
-                if law == COULOMB:
-                    # the projection in closed form (Coulomb's stress does not depend on the speed, so the
-                    # root is explicit; the static and dynamic thresholds coincide)
-                    s_new = target - tau * params[0] * g_n * c * m_src
-                    if s_new < 0.0 or m_src <= 0.0:
-                        s_new = 0.0 if m_src > 0.0 else target
-                else:
-                    s_new = project_momentum(law, params, target, tau, c * m_src, c * m_new, g_n, at_rest)
-                ratio = s_new / target
-                qx *= ratio
-                qy *= ratio
-            if m_new * c <= dry:
-                qx = 0.0
-                qy = 0.0
-            elif (qx != 0.0 or qy != 0.0) and m_new * c < 1e4 * dry:
-                # speed bound in thin layers (h < 10^4 h_dry): no material outruns the fastest characteristic
-                # of its neighbourhood plus what gravity adds in the step. HLL does not bound the velocity, and
-                # in films next to a deposit its momentum diffusion (without matching mass) otherwise makes
-                # |V| arbitrary.
-                proj = s_x * qx + s_y * qy
-                v_new = math.sqrt(qx * qx + qy * qy + proj * proj) / m_new
-                bound = _char_speed(m_b, uxb, uyb, geo, j, i, kg) + g * dt
+            v_new = math.sqrt(qx * qx + qy * qy + proj * proj) / m_new
+            bound = _char_speed(m_b, uxb, uyb, geo, j, i, kg) + g * dt
+            if v_new > bound:
+                for jj, ii in ((j, i - 1), (j, i + 1), (j - 1, i), (j + 1, i)):
+                    bound = max(bound, _char_speed(m_b, uxb, uyb, geo, jj, ii, kg) + g * dt)
                 if v_new > bound:
-                    for jj, ii in ((j, i - 1), (j, i + 1), (j - 1, i), (j + 1, i)):
-                        bound = max(bound, _char_speed(m_b, uxb, uyb, geo, jj, ii, kg) + g * dt)
-                    if v_new > bound:
-                        ratio = bound / v_new
-                        qx *= ratio
-                        qy *= ratio
-            m_out[j, i] = m_new
-            px_out[j, i] = qx
-            py_out[j, i] = qy
-            if not (is_finite(m_new) and is_finite(qx) and is_finite(qy)):
-                bad += 1000000000
-            elif m_new < 0.0:
-                bad += 1
-            if qx == 0.0 and qy == 0.0 and m_new * c > dry:
-                resting += 1
-        bad_rows[j] = bad
-        rest_rows[j] = resting
+                    ratio = bound / v_new
+                    qx *= ratio
+                    qy *= ratio
+        m_out[j, i] = m_new
+        px_out[j, i] = qx
+        py_out[j, i] = qy
+        if not (is_finite(m_new) and is_finite(qx) and is_finite(qy)):
+            bad += 1000000000
+        elif m_new < 0.0:
+            bad += 1
+        if qx == 0.0 and qy == 0.0 and m_new * c > dry:
+            resting += 1
+    return bad, resting
+
+
+@njit(**KERNEL)
+def _pipeline_rows(m_a, px_a, py_a, m, px, py, w_a, w_b, dt, geo, work, box, par, law, params, any_rest, m_out,
+                   px_out, py_out, bad_rows, rest_rows, spans, a, b, first, last):
+    """The passes S, H, T and U of `hold_and_update` on the rows a..b-1 of the box (a chunk), row by row: at row
+    j the still flags of row j + 1 (S), the held test of the x-faces of row j and the y-faces between rows j and
+    j + 1 (H), the slope-break momentum of row j (T, with par[P_TURN] = 1) and its update (U), so that U reads
+    the planes S and H wrote a row before, from the cache. The order keeps every pass's inputs as the pass
+    sweeps gave them: S reads the fluxes before H changes them (H of the faces of row j comes after S of rows j
+    and j + 1), and H, T and U read the flags and fluxes of the faces of row j once they are final. The lowest
+    chunk (first) starts with S of rows j0 - 1 and j0 and H of the y-faces below j0; for the others, and at the
+    top of every chunk but the last, `hold_and_update` did those rows before (S of rows a - 1, a and H of the
+    y-faces between them), as a chunk above or below may not have run yet."""
+    ny = m.shape[0]
+    j0, j1 = box[0], box[1]
+    dx = par[P_DX]
+    dy = par[P_DY]
+    dry = par[P_DRY]
+    chi = par[P_CHI]
+    kk = par[P_K]
+    g = par[P_G]
+    curv = 1.0 if par[P_CURV] >= 1.0 else 0.0
+    curv_force = 1.0 if par[P_CURV] >= 2.0 else 0.0
+    turn = par[P_TURN] != 0.0
+    rx = dt / dx
+    ry = dt / dy
+    ux = work[W_UX]
+    uy = work[W_UY]
+    if first:
+        for j in range(max(j0 - 1, 1), a + 1):
+            _still_flags_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, spans, j, law, params, any_rest, dt, dx,
+                             dy, g, curv, curv_force, dry)
+        _held_faces_row(m, px, py, geo, work, box, spans, j0 - 1, False, True, any_rest, dx, dy, kk, g, law, params,
+                        dry, chi)
+    top = min(j1 + 1, ny - 1)  # the still flags cover the rows of the box plus one
+    for j in range(a, b):
+        if (j + 1 < b - 1 or last) and j + 1 < top:
+            _still_flags_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, spans, j + 1, law, params, any_rest, dt,
+                             dx, dy, g, curv, curv_force, dry)
+        _held_faces_row(m, px, py, geo, work, box, spans, j, True, j < b - 1 or last, any_rest, dx, dy, kk, g, law,
+                        params, dry, chi)
+        if turn:
+            ca, cb = _cell_span(spans, box, j)
+            _turn_row(work[W_LX], work[W_LY], work[W_FXM], work[W_FYM], ux, uy, geo[GEO_SX], geo[GEO_SY], geo[GEO_OPEN],
+                      work[W_PLANAR], work[W_TX], work[W_TY], j, ca, cb, rx, ry, chi)
+        bad_rows[j], rest_rows[j] = _update_cells_row(m_a, px_a, py_a, m, px, py, w_a, w_b, dt, geo, work, box, par,
+                                                      law, params, m_out, px_out, py_out, spans, j)
+
+
+@njit(parallel=True, cache=True, error_model="numpy")
+def hold_and_update(m_a, px_a, py_a, m, px, py, w_a, w_b, dt, geo, work, box, par, law, params, limiter, any_rest,
+                    m_out, px_out, py_out, bad_rows, rest_rows, spans):
+    """One stage U_out = w_a U_a + w_b (U + dt L(U)) of length dt, with the locks of the faces, the flux into held
+    material and the implicit friction projection, after `compute_fluxes` of the state U = (m, px, py) (it uses
+    its film velocities and edits its fluxes). Returns the number of cells with h < 0 beyond round-off, plus 10^9
+    per non-finite value (bad_rows, rest_rows: per row, the bad and the resting cells after the stage).
+
+    With resting material in the state (any_rest), first the step tests: the static criterion of the faces with a
+    resting cell on a side, the step flags of the resting cells and the step faces (below). Then, per row:
+
+    - S: the still flags of the cells of the box plus one (`_cell_still`, in work[W_STILL]);
+    - H: per face the lock flag in work[W_LX] / work[W_LY] and the fluxes of `_hold_face`; the criterion is
+      evaluated only at faces with a still cell, so a flow that moves everywhere pays one test per cell;
+    - T (par[P_TURN] = 1): the slope-break momentum of each cell from the final mass fluxes (`_turn_inflow`, in
+      work[W_TX] / work[W_TY], over w_b), which U adds before the friction projection;
+    - U: the update of the cell (`_update_cells_row`).
+
+    The four passes run row by row in chunks of PIPE_ROWS rows or more (`_pipeline_rows`), in parallel over the
+    chunks, so that U reads what S and H wrote from the cache: at 1000 x 1000 the planes no longer fit in it, and
+    on two cores memory bandwidth limited the separate sweeps. The rows at the inner chunk boundaries (S of the
+    rows on both sides, H of the y-faces between them) are done first, in a parallel loop of their own, as
+    either chunk may run first. The results are those of four separate sweeps, bit for bit."""
+    ny, nx = m.shape
+    j0, j1, i0, i1 = box[0], box[1], box[2], box[3]
+    dx = par[P_DX]
+    dy = par[P_DY]
+    dry = par[P_DRY]
+    chi = par[P_CHI]
+    kk = par[P_K]
+    g = par[P_G]
+    curv = 1.0 if par[P_CURV] >= 1.0 else 0.0
+    curv_force = 1.0 if par[P_CURV] >= 2.0 else 0.0
+    ux = work[W_UX]
+    uy = work[W_UY]
+    # with any_rest (the state may hold wet cells at rest): the step flags of the resting cells of the box
+    # (`_step_holds`, from the flags of the stage before in W_STEP) into W_STEP_ALT (valid on resting cells only)
+    step = work[W_STEP]
+    fresh = work[W_STEP_ALT]
+    # with any_rest: the static criterion of the faces with a resting cell on a side, over the faces of the box that
+    # the held test below visits (the same ranges), for it, `_step_holds` and the step faces (`_rest_criteria_row`;
+    # the held test computes the others where it needs them)
+    # (the passes for resting material sit under `if any_rest:`: numba runs a prange whose bounds are a conditional
+    # expression serially, which it did with these two until session 10)
+    if any_rest:
+        for row in prange(j0 - 1, j1):
+            j = max(row, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
+            ca, cb = _cell_span(spans, box, j)
+            if j >= j0 and cb > ca:
+                _rest_criteria_row(m, px, py, geo, work, j, ca - 1, cb, False, dx, dy, kk, g, law, params, dry)
+            na, nb = _cell_span(spans, box, j + 1)
+            ya, yb = _hull(ca, cb, na, nb, na, nb)
+            _rest_criteria_row(m, px, py, geo, work, j, ya, yb, True, dx, dy, kk, g, law, params, dry)
+        for row in prange(j0, j1):
+            j = max(row, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
+            ca, cb = _cell_span(spans, box, j)
+            _step_holds_row(m, px, py, px_a, py_a, w_a, w_b, ux, uy, geo, work, step, j, ca, cb, dt, dx, dy, g,
+                            curv, curv_force, law, params, dry, limiter, chi, fresh)
+        # copy the flags into W_STEP for the next stage (zero on the other cells of the box), and give the faces to
+        # resting neighbours that friction holds as steps (`_step_holds`) and that are steps for the cell
+        # (`_step_face`) the wall flux and a mark (STEP_NEW_*, which the held test below reads); only the pressing
+        # cell writes a step face (the resting side's `_cell_still` reads no fluxes, and a resting cell presses
+        # only against thicker ones). A loop of its own (`_step_faces_row`).
+        for row in prange(j0, j1):
+            _step_faces_row(m, px, py, geo, work, row, i0, i1, dry, limiter, chi)
+    if j1 <= j0:
+        return 0
+    n_rows = j1 - j0
+    chunks = max(n_rows // PIPE_ROWS, 1)
+    for k in prange(1, chunks):
+        # the rows at the boundary between chunks k - 1 and k
+        a = j0 + (k * n_rows) // chunks
+        for j in range(a - 1, a + 1):
+            _still_flags_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, spans, j, law, params, any_rest, dt, dx,
+                             dy, g, curv, curv_force, dry)
+        _held_faces_row(m, px, py, geo, work, box, spans, a - 1, False, True, any_rest, dx, dy, kk, g, law, params,
+                        dry, chi)
+    for k in prange(chunks):
+        a = j0 + (k * n_rows) // chunks
+        b = j0 + ((k + 1) * n_rows) // chunks
+        _pipeline_rows(m_a, px_a, py_a, m, px, py, w_a, w_b, dt, geo, work, box, par, law, params, any_rest, m_out,
+                       px_out, py_out, bad_rows, rest_rows, spans, a, b, k == 0, k == chunks - 1)
     total = 0
     for j in range(j0, j1):
         total += bad_rows[j]
@@ -2063,20 +2142,17 @@ def advance(m, px, py, geo, work, peaks, box, par, ipar, law, params, series, mo
             if attempt > 0:
                 compute_fluxes(m, px, py, geo, work, box, par, lim_ipar, law, params, speed_rows, spans)
                 any_rest = rest_start  # the retried stage starts again from (m, px, py)
-            hold_faces(m, px, py, px, py, 0.0, 1.0, geo, work, box, par, law, params, dt, limiter, any_rest, spans)
+            bad = hold_and_update(m, px, py, m, px, py, 0.0, 1.0, dt, geo, work, box, par, law, params, limiter,
+                                  any_rest, m1, px1, py1, bad_rows, rest_rows, spans)
             flow[:] = 0.0
             weight = 1.0 if order == 1 else 0.5
-            bad = stage_update(m, px, py, m, px, py, 0.0, 1.0, dt, geo, work, box, par, law, params,
-                               m1, px1, py1, bad_rows, rest_rows, spans)
             any_rest = rest_rows[box[0]:box[1]].sum() > 0
             _boundary_outflow(work, box, ny, nx, weight, flow, spans)
             if bad == 0 and order == 2:
                 fill_ghosts(m1, px1, py1, geo, ipar, par, series, modes, time + dt, box)
                 compute_fluxes(m1, px1, py1, geo, work, box, par, lim_ipar, law, params, speed_rows, spans)
-                hold_faces(m1, px1, py1, px, py, 0.5, 0.5, geo, work, box, par, law, params, dt, limiter,
-                           any_rest, spans)
-                bad = stage_update(m, px, py, m1, px1, py1, 0.5, 0.5, dt, geo, work, box, par, law, params,
-                                   m2, px2, py2, bad_rows, rest_rows, spans)
+                bad = hold_and_update(m, px, py, m1, px1, py1, 0.5, 0.5, dt, geo, work, box, par, law, params,
+                                      limiter, any_rest, m2, px2, py2, bad_rows, rest_rows, spans)
                 any_rest = rest_rows[box[0]:box[1]].sum() > 0
                 _boundary_outflow(work, box, ny, nx, 0.5, flow, spans)
             if bad == 0:
