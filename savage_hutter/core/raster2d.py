@@ -67,7 +67,7 @@ Discretisation
   projection on the tangent speed (core.friction_projection):
   |V| <- root of s + dt tau_b(h, s/h) = |V~| with h |V| the tangent momentum per bed area, U scaled by
   the same factor. A flow stops exactly, never reverses, and a stopped cell stays stopped.
-- Locked faces and held material (as core/chute1d.lock_interfaces; `hold_faces`, after the step is known):
+- Locked faces and held material (as core/chute1d.lock_interfaces; `hold_and_update`, after the step is known):
   each cell is MOVING, STILL (at rest, P = 0 exactly, or dry, or closed) or HELD (the stage's friction
   projection stops it, or keeps it at rest, with the stage's own fluxes: `_cell_still`; a wall takes any
   push into it). A face is locked when neither cell moves and the tangent driving acceleration across it,
@@ -79,13 +79,13 @@ Discretisation
   driving, the mass flux is the donor's upwind flux, and between cells that do not move no mass moves
   against the driving (`_hold_face`): without these a deposit keeps thin cells at a steady velocity with
   no net mass flux and never comes to rest.
-- Resting material as a step in the bed (`_step_face`, in `hold_faces` before the held test): a face between
+- Resting material as a step in the bed (`_step_face`, in `hold_and_update` before the held test): a face between
   a cell and a neighbour at rest (P = 0 at the stage's start) that is at least as thick (thicker, if the cell
   is at rest too) is a reflecting wall for the cell, unless the cell's speed towards it could carry it up
   the difference (u_n^2 > 2 k_f (m_R - m_A)) or the face's criterion fails with the driving pointing out of
   the resting side. This is the hydrostatic reconstruction with the resting material as part of the bed:
   the cell feels its own pressure there, not HLL's 1/4 k (m_A^2 + m_R^2), no mass crosses (the resting side
-  sends none), and the step, like a wall, takes any push into it (in the held test, and in `stage_update`,
+  sends none), and the step, like a wall, takes any push into it (in the held test, and in `_update_cells_row`,
   which also lets a wall take the push of a HELD cell whose faces are not all locked). Without it films
   beside a deposit's toe, pushed (m_R / m_A)^2 / 2 times too hard and fed by the deposit's dam-break
   diffusion, creep along it and never stop (issue 9).
@@ -150,22 +150,22 @@ WEST, EAST, SOUTH, NORTH = 0, 1, 2, 3
 GEO_ROWS = 13
 
 # work planes (W_UX, W_UY: the film velocities of the state whose fluxes were computed last)
-# W_STILL: MOVING, STILL or HELD per cell (`_cell_still`), for the locks of `hold_faces` and `stage_update`)
-# W_TX, W_TY: the momentum the slope break adds to a cell in a stage, over w_b (`hold_faces`, par[P_TURN] = 1)
+# W_STILL: MOVING, STILL or HELD per cell (`_cell_still`), for the locks of `hold_and_update` and `_update_cells_row`)
+# W_TX, W_TY: the momentum the slope break adds to a cell in a stage, over w_b (`hold_and_update`, par[P_TURN] = 1)
 # W_PLANAR: 1 where the four neighbours of a cell share its slope to 1e-12 (no slope break), 2 where they do not,
-# 0 not known yet (`hold_faces` fills it the first time it meets the cell; the bed does not change)
+# 0 not known yet (`hold_and_update` fills it the first time it meets the cell; the bed does not change)
 # W_STEP: 1 on the cells at rest that friction holds as a step in the bed for their neighbours in this stage
 # (`_step_holds`, which reads the flags of the stage before), else 0; W_STEP_ALT: its scratch plane
 # W_CRIT_X, W_DRIVE_X / W_CRIT_Y, W_DRIVE_Y: the static criterion of the x- / y-faces of the stage's state and the
 # normal component of its driving, at the faces with a resting cell on a side (`_rest_criteria_row`; filled by
-# `hold_faces` in a state with resting material, valid in the stage only)
+# `hold_and_update` in a state with resting material, valid in the stage only)
 (W_M1, W_PX1, W_PY1, W_M2, W_PX2, W_PY2, W_FXM, W_FXN, W_FXT, W_FYM, W_FYN, W_FYT, W_LX, W_LY, W_UX,
  W_UY, W_STILL, W_TX, W_TY, W_PLANAR, W_STEP, W_STEP_ALT, W_CRIT_X, W_DRIVE_X, W_CRIT_Y, W_DRIVE_Y) = range(26)
 WORK_ROWS = 26
 MOVING, STILL, HELD = 0.0, 1.0, 2.0  # the cell flags of W_STILL
 # values of the lock planes W_LX / W_LY besides 0 (open) and 1 (locked): a step face (`_step_face`) whose
-# pressed cell is on the left (-) / right (+) side, as `hold_faces` marks it (STEP_NEW_*) and as it leaves it for
-# `stage_update` (STEP_*); all count as locked (no mass crosses)
+# pressed cell is on the left (-) / right (+) side, as `hold_and_update` marks it (STEP_NEW_*) and as it leaves it for
+# `_update_cells_row` (STEP_*); all count as locked (no mass crosses)
 STEP_NEW_LEFT, STEP_NEW_RIGHT, STEP_LEFT, STEP_RIGHT = 2.0, 3.0, 4.0, 5.0
 
 # peak planes
@@ -384,7 +384,7 @@ def _beside_rest(m, px, py, geo, j1, i1, j2, i2, dry):
 @njit(**NO_NRT)
 def _face_criterion(m, geo, j, i, y_face, dx, dy, kk, g, law, params, dry):
     """`_criterion_y` at y-face (j, i) if y_face, else `_criterion_x` at x-face (j, i): the static criterion of a
-    face where `hold_faces` needs one and `_rest_criteria_row` did not compute it (faces with no resting cell on
+    face where `hold_and_update` needs one and `_rest_criteria_row` did not compute it (faces with no resting cell on
     either side: the front of a flow, held cells). Compiled once; the two and `_lock` are inlined into it."""
     if y_face:
         return _criterion_y(m, geo, j, i, dx, dy, kk, g, law, params, dry)
@@ -395,7 +395,7 @@ def _face_criterion(m, geo, j, i, y_face, dx, dy, kk, g, law, params, dry):
 def _rest_criteria_row(m, px, py, geo, work, j, a, b, y_face, dx, dy, kk, g, law, params, dry):
     """`_criterion_y` of the y-faces (j, a..b-1) if y_face, else `_criterion_x` of the x-faces (j, a..b-1), at
     the faces with a resting cell on a side (`_beside_rest`), into work[W_CRIT_Y], work[W_DRIVE_Y] /
-    work[W_CRIT_X], work[W_DRIVE_X]: for `_step_holds`, the step faces and the held test of `hold_faces`, which
+    work[W_CRIT_X], work[W_DRIVE_X]: for `_step_holds`, the step faces and the held test of `hold_and_update`, which
     in a state with resting material reads them there. One call per row: as a call per face, with its arrays,
     the criterion cost about 85 ns a face, a third of the first step of a release."""
     j = max(j, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
@@ -418,7 +418,7 @@ def _rest_criteria_row(m, px, py, geo, work, j, a, b, y_face, dx, dy, kk, g, law
 @njit(**NO_NRT)
 def _reconstruct_cell(m, ux, uy, geo, j, i, y_dir, limiter, dry):
     """`_reconstruct_both` of cell (j, i) along y if y_dir, else along x, from its own neighbours, as in
-    `compute_fluxes` (for the step faces of `hold_faces`; one compiled function for every call site)."""
+    `compute_fluxes` (for the step faces of `hold_and_update`; one compiled function for every call site)."""
     if y_dir:
         return _reconstruct_both(m[j - 1, i], m[j, i], m[j + 1, i], uy[j - 1, i], uy[j, i], uy[j + 1, i],
                                  ux[j - 1, i], ux[j, i], ux[j + 1, i],
@@ -587,7 +587,7 @@ def set_spans(spans, first, last, rows_lo, rows_hi, box, ipar, ny, nx):
     row j is [min first - r, max last + r + 1) over the rows within r = HALO + k of j, the wet cells (row by
     row, their column hull) dilated by r in the max norm; the passes intersect it with their box ranges.
 
-    SPAN_CELLS holds the cells that are updated (stage_update, the held test "inside", _accept), SPAN_RING the
+    SPAN_CELLS holds the cells that are updated (`_update_cells_row`, the held test "inside", _accept), SPAN_RING the
     cells whose still flags are read, SPAN_READ the cells whose film velocities are read. The cells of the box
     outside them are dry at rest, and so are all their neighbours within two cells: everything the box would
     compute there is zero (fluxes between dry cells vanish), so skipping them changes no bit, and dry cells
@@ -694,7 +694,7 @@ def compute_fluxes(m, px, py, geo, work, box, par, ipar, law, params, speed_rows
 
     x-face (j, i) lies between cells (j, i) and (j, i+1); y-face (j, i) between (j, i) and (j+1, i).
     Fluxes are stored in work[W_FX*] / work[W_FY*] and the film velocities of (m, px, py) in work[W_UX] /
-    work[W_UY] (on the box plus two cells), for `hold_faces` and `stage_update`. One parallel sweep over the
+    work[W_UY] (on the box plus two cells), for `hold_and_update` and `_update_cells_row`. One parallel sweep over the
     rows computes the x-faces of row j and the y-faces between rows j and j + 1. The face states of a row are
     put into row buffers (at first order, limiter none, they are the cells' own values and are read in
     place), and the fluxes of the row are computed from them by `_flux_row`, whose loop vectorises; the
@@ -850,7 +850,7 @@ def _stage_momentum(px_a, py_a, w_a, w_b, px_b, py_b, work, geo, j, i, js, iw, u
         Q = w_a P_a + w_b (P_b - dt div F_P - dt m_drive c g_d s),   g_d = c (g + curv_force U^T H U),
 
     with the face fluxes of work (rx = dt/dx, ry = dt/dy; see `_momentum_of_faces`) and the normal gravity
-    g_n = c (g + curv U^T H U) (both clipped at 0). Shared by `stage_update` (and its `_update_row`) and the
+    g_n = c (g + curv U^T H U) (both clipped at 0). Shared by `_update_cells_row` (and its `_update_row`) and the
     held test of `_cell_still` (and its `_still_row`)."""
     return _momentum_of_faces(px_a, py_a, w_a, w_b, px_b, py_b, geo, j, i, ux, uy, m_drive, rx, ry, dt, g, curv,
                               curv_force, work[W_FXN, j, iw], work[W_FXN, j, i], work[W_FXT, j, iw],
@@ -890,7 +890,7 @@ def _same_slope(sx_d, sy_d, sx, sy):
 def _cell_mass_fluxes(lx, ly, fxm, fym, j, i, js, iw):
     """The mass fluxes (west, east, south, north) through the four faces of cell (j, i), whose south row is
     js = j - 1 and west column iw = i - 1 (given, so that the row functions can pass unsigned indices), in this
-    stage: the face fluxes of `hold_faces`, zero across a locked face. Every flux is loaded before it is
+    stage: the face fluxes of `hold_and_update`, zero across a locked face. Every flux is loaded before it is
     selected (a load behind a test is a masked load in a vectorised loop)."""
     f_w = fxm[j, iw]
     f_e = fxm[j, i]
@@ -944,8 +944,8 @@ def _step_face(m, px, py, ux, uy, geo, work, jr, ir, ja, ia, dry, limiter, chi):
     and R feels the same push (one flux per face). HLL instead gives A the pressure 1/4 k (m_A^2 + m_R^2), so a
     film beside a deposit is pushed (m_R / m_A)^2 / 2 times harder than by its own pressure, while R's
     dam-break diffusion feeds it: the film creeps along the deposit and never stops (issue 9,
-    docs/solver2d.md). `hold_faces` marks step faces in the lock planes; a step takes any push of A into it,
-    as a wall does (`_cell_still`, `stage_update`)."""
+    docs/solver2d.md). `hold_and_update` marks step faces in the lock planes; a step takes any push of A into it,
+    as a wall does (`_cell_still`, `_update_cells_row`)."""
     if geo[GEO_OPEN, jr, ir] == 0.0 or px[jr, ir] != 0.0 or py[jr, ir] != 0.0:
         return False, 0.0, 0.0, 0.0
     m_a = m[ja, ia]
@@ -985,7 +985,7 @@ def _step_holds_row(m, px, py, px_a, py_a, w_a, w_b, ux, uy, geo, work, before, 
     """fresh[j, i] = `_step_holds` of the resting cells i = a..b-1 of row j (P = 0, open, h > h_dry). One call
     per row: as a call per cell, with its twelve arrays, `_step_holds` cost about 300 ns more per cell (numba
     counts the references of each array argument at each call), a third of the first step of a release, and
-    inlined into `hold_faces` it would add 20 s to the cold compile."""
+    inlined into `hold_and_update` it would add 20 s to the cold compile."""
     j = max(j, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
     for col in range(a, b):
         i = max(col, 1)
@@ -1066,7 +1066,7 @@ def _step_holds(m, px, py, px_a, py_a, w_a, w_b, ux, uy, geo, work, before, j, i
 @njit(inline="always", cache=True, error_model="numpy")
 def _cell_still(m, px, py, px_a, py_a, w_a, w_b, ux_, uy_, geo, work, j, i, inside, dt, dx, dy, g, curv,
                 curv_force, law, params, dry, step_w, step_e, step_s, step_n):
-    """How cell (j, i) stands in a stage U_out = w_a U_a + w_b (U + dt L(U)) of `stage_update`: STILL (1) if
+    """How cell (j, i) stands in a stage U_out = w_a U_a + w_b (U + dt L(U)) of `_update_cells_row`: STILL (1) if
     it is closed, a film (h <= h_dry) or at rest (P = 0 exactly); HELD (2) if it moves but the stage's friction
     projection stops it; MOVING (0) otherwise.
 
@@ -1075,7 +1075,7 @@ def _cell_still(m, px, py, px_a, py_a, w_a, w_b, ux_, uy_, geo, work, j, i, insi
         Q = w_a P_a + w_b (P - dt div F_P - dt m c g_d s),
 
     with the stage's face fluxes F_P (`compute_fluxes`), g_d = c (g + curv_force U^T H U) and the normal
-    gravity g_n of `stage_update`, less any component into a closed neighbour (a wall reacts to any push into
+    gravity g_n of `_update_cells_row`, less any component into a closed neighbour (a wall reacts to any push into
     it, and so does resting material at a step face, step_w / step_e / step_s / step_n: `_step_face`),
     satisfies c |Q|_G <= w_b dt tau_b(h, |V|). Outside the computed box (`inside` false: ghosts and the
     ring around the box, whose fluxes are not computed) only rest counts. This is the rule of the 1D solver
@@ -1117,7 +1117,7 @@ def _cell_still(m, px, py, px_a, py_a, w_a, w_b, ux_, uy_, geo, work, j, i, insi
 def _still_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, j, a, b, dt, dx, dy, g, curv, curv_force, params, dry):
     """`_cell_still` of the computed cells a..b-1 of row j into work[W_STILL], for Coulomb friction and no step
     faces (a state without resting material), with the same arithmetic but without branches, so that the loop
-    vectorises (`hold_faces` 1.4x at 600 x 600, order 1)."""
+    vectorises (the still flags 1.4x faster at 600 x 600, order 1)."""
     still = work[W_STILL]
     uxb = work[W_UX]
     uyb = work[W_UY]
@@ -1215,7 +1215,7 @@ def _against(f, u1, u2):
 def _dry_face(m, geo, j1, i1, j2, i2, dry):
     """True where no material on either side of the face between cells 1 and 2 is thicker than h_dry (a closed
     side mirrors the open one, as in `_thick`): the face's criterion holds trivially (`_lock`) and `_hold_face`
-    locks it and keeps its fluxes, so `hold_faces` skips both (dry cells in the box cost no criterion)."""
+    locks it and keeps its fluxes, so `hold_and_update` skips both (dry cells in the box cost no criterion)."""
     if geo[GEO_OPEN, j1, i1] == 0.0 and geo[GEO_OPEN, j2, i2] == 0.0:
         return True
     return _thick(m, geo, j1, i1, j2, i2) <= dry and _thick(m, geo, j2, i2, j1, i1) <= dry
@@ -1239,10 +1239,10 @@ def _turn_row(lx, ly, fxm, fym, ux, uy, sx, sy, open_, planar, turn_x, turn_y, j
     """The slope-break momentum (x, y) over w_b of the cells a..b-1 of row j in a stage, into turn_x / turn_y:
     `_turn_inflow` of the mass fluxes of each cell's four faces (`_cell_mass_fluxes`; rx = dt/dx, ry = dt/dy),
     the pairs of faces summed first, so that a mirrored or transposed stencil rounds alike. Only the open cells
-    whose neighbours have other slopes (W_PLANAR 2) are read by `stage_update`; the flags are set at the first
+    whose neighbours have other slopes (W_PLANAR 2) are read by `_update_cells_row`; the flags are set at the first
     visit (`_planar_flag`). A row without such cells is skipped; in the others every cell is computed, without
     branches (`_turn_inflow`), so that the loop vectorises, and the values of the other cells are not
-    read. A row function, called by `hold_faces`: one compiled copy, one call per row."""
+    read. A row function, called by `hold_and_update`: one compiled copy, one call per row."""
     j = max(j, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
     bent = 0
     for col in range(a, b):
@@ -1300,7 +1300,7 @@ def _still_cells_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, j, a, b, ca, cb
 
 @njit(**NO_NRT)
 def _step_faces_row(m, px, py, geo, work, j, a, b, dry, limiter, chi):
-    """For the cells a..b-1 of row j in a state with resting material (`hold_faces`): the step flag of each
+    """For the cells a..b-1 of row j in a state with resting material (`hold_and_update`): the step flag of each
     resting cell (`_resting`) copied from work[W_STEP_ALT] (`_step_holds`) into work[W_STEP] (zero on the other
     cells), and at each face of a wet cell to a resting neighbour whose flag is set and that is a step for it
     (`_step_face`), the wall flux and the mark STEP_NEW_LEFT / STEP_NEW_RIGHT (the side of the pressed cell) in
@@ -1336,9 +1336,33 @@ def _step_faces_row(m, px, py, geo, work, j, a, b, dry, limiter, chi):
             work[w_m, jf, if_], work[w_n, jf, if_], work[w_t, jf, if_], work[w_l, jf, if_] = fm, fn, ft, mark
 
 
+@njit(**KERNEL)
+def _open_faces_row(still_1, still_2, f, u_1, u_2, lock, a, b, shift):
+    """The first case of `_held_row` on the faces a..b-1 of a row, without branches, so that the loop vectorises:
+    face i, between cell i of the rows still_1, u_1 and cell i + shift of still_2, u_2 (still flags, film velocity
+    normal to the face), with mass flux f[i], is open (lock[i] = 0) when both cells move (MOVING) and f does not
+    run against them both (`_against`); lock[i] of the other faces is kept. Returns the number of other faces,
+    which `_held_row` then decides (with no resting material in the state; on a flowing 1000 x 1000 plane every
+    face is of this case)."""
+    left = 0
+    for k in range(b - a):
+        # unsigned indices: no wrap-around test per access (see `_flux_row`)
+        i = np.uint64(a + k)
+        c = np.uint64(a + k + shift)
+        fi = f[i]
+        u1 = u_1[i]
+        u2 = u_2[c]
+        # (& and |, not and / or: a load behind a short-circuit test is conditional, a masked load in SIMD)
+        against = ((fi < 0.0) & (u1 > 0.0) & (u2 >= 0.0)) | ((fi > 0.0) & (u2 < 0.0) & (u1 <= 0.0))
+        is_open = (still_1[i] == MOVING) & (still_2[c] == MOVING) & (not against)
+        lock[i] = 0.0 if is_open else lock[i]
+        left += 0 if is_open else 1
+    return left
+
+
 @njit(**NO_NRT)
 def _held_row(m, px, py, geo, work, j, a, b, y_face, any_rest, dx, dy, kk, g, law, params, dry, chi):
-    """The held test of `hold_faces` at the y-faces (j, a..b-1) if y_face, else at the x-faces (j, a..b-1): the
+    """The held test of `hold_and_update` at the y-faces (j, a..b-1) if y_face, else at the x-faces (j, a..b-1): the
     lock flag of each face in work[W_LY] / work[W_LX] and, where friction decides them, its fluxes
     (`_hold_face`). A step face marked in this stage (STEP_NEW_*) becomes STEP_*; a face between two moving cells
     whose mass flux does not run against them both is open; a dry face is locked; else the static criterion
@@ -1358,6 +1382,11 @@ def _held_row(m, px, py, geo, work, j, a, b, y_face, any_rest, dx, dy, kk, g, la
     p_n = py if y_face else px  # the momentum and film velocity normal to the face, and the transverse velocity
     u_n = work[W_UY] if y_face else work[W_UX]
     u_t = work[W_UX] if y_face else work[W_UY]
+    if not any_rest and b > a:
+        # the open faces between moving cells first, on the branch-free path of `_open_faces_row`: a row with no
+        # other faces is done (the loop below gives those faces the same lock, 0)
+        if _open_faces_row(still[j], still[jn], f_m[j], u_n[j], u_n[jn], lock[j], a, b, di) == 0:
+            return
     for col in range(a, b):
         i = max(col, 1)
         i_n = i + di
@@ -1419,12 +1448,12 @@ def _held_faces_row(m, px, py, geo, work, box, spans, j, x_faces, y_faces, any_r
 @njit(**KERNEL)
 def _update_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, a, b, rx, ry, dt, g, curv, curv_force,
                 level, tau, mu, turn, dry, m_out, px_out, py_out, general):
-    """The common case of `stage_update` for the cells a..b-1 of row j, with the same arithmetic but without
-    branches, so that the loop vectorises (stage_update 2.1x at 600 x 600, order 1): in a Coulomb run
+    """The common case of `_update_cells_row` for the cells a..b-1 of row j, with the same arithmetic but without
+    branches, so that the loop vectorises (the update 2.1x faster at 600 x 600, order 1): in a Coulomb run
     (friction coefficient mu), an open cell that moves (W_STILL MOVING) with its four faces unlocked, which
     friction does not stop in the stage, with no slope-break momentum (W_PLANAR 1, or `turn` false), thicker
     than 10^4 h_dry after the stage, with h >= 0 and a finite state that still moves. It writes (m, px, py)_out
-    as `stage_update` does and general[i] = 0 for these cells, else 1: `stage_update` computes those on its
+    as `_update_cells_row` does and general[i] = 0 for these cells, else 1: `_update_cells_row` computes those on its
     general path, which overwrites the outputs (and counts the resting and the bad cells; a common cell is
     neither). Returns the number of cells a..b-1 left to the general path. (Adding the slope-break momentum
     here, as W_TX / W_TY, two more arrays in the loop, stopped LLVM from vectorising it: 2.4x slower.)"""
@@ -2104,7 +2133,7 @@ def advance(m, px, py, geo, work, peaks, box, par, ipar, law, params, series, mo
     py2 = work[W_PY2]
     bad_rows = np.zeros(ny, dtype=np.int64)
     rest_rows = np.zeros(ny, dtype=np.int64)
-    # any_rest: does the state of the next stage hold wet cells at rest (P = 0) in the box? If not, `hold_faces`
+    # any_rest: does the state of the next stage hold wet cells at rest (P = 0) in the box? If not, `hold_and_update`
     # skips the step faces (`_step_face`) and leaves the step flags as they are; a function of the state, so that
     # results do not depend on how a run is split into calls
     any_rest = _any_rest(m, px, py, geo, box, par[P_DRY])
