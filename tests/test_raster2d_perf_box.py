@@ -86,6 +86,30 @@ def test_one_and_two_threads_bit_for_bit(order):
     assert one.max_stable_dt() == two.max_stable_dt()
 
 
+@pytest.mark.parametrize("order", [1, 2])
+def test_pipeline_chunks_bit_for_bit(order):
+    """hold_and_update runs the still flags, held test, slope break and update row by row in chunks, with the rows
+    at the chunk boundaries done first: any chunk size gives the results of one chunk over the whole box (the
+    order of the passes keeps every input as separate sweeps give it). Walls, so that material comes to rest
+    and the step faces and resting-material paths run too, and two threads where there are two."""
+    law = {"law": "coulomb", "delta_deg": 18.0}
+    threads = min(2, numba.config.NUMBA_NUM_THREADS)
+    small = dem_scene(order, law, boundary=WALLS, threads=threads, _pipe_rows=4)
+    whole = dem_scene(order, law, boundary=WALLS, threads=1, _pipe_rows=10 ** 6)
+    rest = []
+    for t in (1.0, 4.0, 10.0):
+        assert small.advance(t) == 0
+        assert whole.advance(t) == 0
+        assert_same(small, whole)
+        wet = small.thickness > 1e-3
+        rest.append(np.sum(wet & (small.velocity_x == 0.0) & (small.velocity_y == 0.0)))
+        assert small.box[1] - small.box[0] >= 3 * 4, "the box has fewer than three chunks of 4 rows"
+    assert rest[-1] > 0, "no material at rest: the test does not exercise the resting-material paths"
+    for bad in (3, 0, 4.0, True):
+        with pytest.raises(ValueError, match="_pipe_rows"):
+            dem_scene(order, law, boundary=WALLS, _pipe_rows=bad)
+
+
 def test_threads_knob_is_checked_and_restores_the_default():
     law = {"law": "coulomb", "delta_deg": 18.0}
     for bad in (0, -1, 1.5, True, numba.config.NUMBA_NUM_THREADS + 1):

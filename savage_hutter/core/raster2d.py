@@ -127,7 +127,7 @@ from ..friction.dispatch import COULOMB, basal_stress, static_stress
 NG = 2
 HALO = 3
 ROW_BLOCK = 32  # rows per block of compute_fluxes (at least)
-PIPE_ROWS = 16  # rows per chunk of hold_and_update (at least; 4 or more: the chunk boundaries' rows)
+PIPE_ROWS = 16  # rows per chunk of hold_and_update (at least; ipar[I_PIPE_ROWS], 4 or more)
 GHOST_READ = NG + 1  # fill_ghosts fills the edge ghosts within this many cells of the box
 G = 9.81
 
@@ -180,9 +180,10 @@ PAR_ROWS = 12
 SLOPE_BREAKS = ("map_velocity", "keep_speed")  # the names of par[P_TURN] = 0, 1 (`[model] slope_break`)
 
 # integer parameters
-# (I_FULL_BOX: 1 computes the whole interior every step instead of the wet bounding box, for tests)
-(I_ORDER, I_LIMITER, I_LAW, I_BCW, I_BCE, I_BCS, I_BCN, I_FULL_BOX) = range(8)
-INT_ROWS = 8
+# (I_FULL_BOX: 1 computes the whole interior every step instead of the wet bounding box, for tests;
+# I_PIPE_ROWS: the rows per chunk of `hold_and_update`, at least 4, PIPE_ROWS but in tests)
+(I_ORDER, I_LIMITER, I_LAW, I_BCW, I_BCE, I_BCS, I_BCN, I_FULL_BOX, I_PIPE_ROWS) = range(9)
+INT_ROWS = 9
 
 # the per-row column spans of `set_spans` (rows 2k, 2k + 1 of the spans array: [lo, hi) per row)
 SPAN_CELLS, SPAN_RING, SPAN_READ = range(3)
@@ -1337,27 +1338,36 @@ def _step_faces_row(m, px, py, geo, work, j, a, b, dry, limiter, chi):
 
 
 @njit(**KERNEL)
-def _open_faces_row(still_1, still_2, f, u_1, u_2, lock, a, b, shift):
+def _open_faces_row(still_1, still_2, f, u_1, u_2, lock, a, b, shift, marks):
     """The first case of `_held_row` on the faces a..b-1 of a row, without branches, so that the loop vectorises:
     face i, between cell i of the rows still_1, u_1 and cell i + shift of still_2, u_2 (still flags, film velocity
     normal to the face), with mass flux f[i], is open (lock[i] = 0) when both cells move (MOVING) and f does not
-    run against them both (`_against`); lock[i] of the other faces is kept. Returns the number of other faces,
-    which `_held_row` then decides (with no resting material in the state; on a flowing 1000 x 1000 plane every
-    face is of this case)."""
+    run against them both (`_against`), unless (marks: a state with resting material) it carries a step mark of
+    this stage (STEP_NEW_*), which `_held_row` turns into STEP_*; lock[i] of the other faces is kept.
+    Returns (left, first, last): the number of other faces, which `_held_row` then decides, and the offsets from
+    a of the first and the last open face (b - a and -1 if none). In a flow the other faces are mostly the
+    dry and resting cells at the ends of the row, outside first..last."""
+    n = b - a
     left = 0
-    for k in range(b - a):
+    first = n
+    last = -1
+    for k in range(n):
         # unsigned indices: no wrap-around test per access (see `_flux_row`)
         i = np.uint64(a + k)
         c = np.uint64(a + k + shift)
         fi = f[i]
         u1 = u_1[i]
         u2 = u_2[c]
+        lk = lock[i]
         # (& and |, not and / or: a load behind a short-circuit test is conditional, a masked load in SIMD)
         against = ((fi < 0.0) & (u1 > 0.0) & (u2 >= 0.0)) | ((fi > 0.0) & (u2 < 0.0) & (u1 <= 0.0))
-        is_open = (still_1[i] == MOVING) & (still_2[c] == MOVING) & (not against)
-        lock[i] = 0.0 if is_open else lock[i]
+        marked = marks & (lk >= STEP_NEW_LEFT) & (lk < STEP_LEFT)
+        is_open = (still_1[i] == MOVING) & (still_2[c] == MOVING) & (not against) & (not marked)
+        lock[i] = 0.0 if is_open else lk
         left += 0 if is_open else 1
-    return left
+        first = min(first, k if is_open else n)
+        last = max(last, k if is_open else -1)
+    return left, first, last
 
 
 @njit(**NO_NRT)
@@ -1382,38 +1392,46 @@ def _held_row(m, px, py, geo, work, j, a, b, y_face, any_rest, dx, dy, kk, g, la
     p_n = py if y_face else px  # the momentum and film velocity normal to the face, and the transverse velocity
     u_n = work[W_UY] if y_face else work[W_UX]
     u_t = work[W_UX] if y_face else work[W_UY]
-    if not any_rest and b > a:
-        # the open faces between moving cells first, on the branch-free path of `_open_faces_row`: a row with no
-        # other faces is done (the loop below gives those faces the same lock, 0)
-        if _open_faces_row(still[j], still[jn], f_m[j], u_n[j], u_n[jn], lock[j], a, b, di) == 0:
-            return
-    for col in range(a, b):
-        i = max(col, 1)
-        i_n = i + di
-        if any_rest and lock[j, i] >= STEP_NEW_LEFT:
-            if lock[j, i] < STEP_LEFT:
-                lock[j, i] += STEP_LEFT - STEP_NEW_LEFT
-                continue
-        s1 = still[j, i]
-        s2 = still[jn, i_n]
-        f = f_m[j, i]
-        if s1 == MOVING and s2 == MOVING and not _against(f, u_n[j, i], u_n[jn, i_n]):
-            lock[j, i] = 0.0
-            continue
-        if _dry_face(m, geo, j, i, jn, i_n, dry):
-            lock[j, i] = 1.0
-            continue
-        if any_rest and _beside_rest(m, px, py, geo, j, i, jn, i_n, dry):
-            crit = crit_plane[j, i]
-            dn = drive_plane[j, i]
+    if b <= a:
+        return
+    # the open faces between moving cells first, on the branch-free path of `_open_faces_row`; the loop below
+    # then visits the faces before the first and after the last open one, and those between only if some of
+    # them are not open (it would give the open faces the same lock, 0)
+    left, first, last = _open_faces_row(still[j], still[jn], f_m[j], u_n[j], u_n[jn], lock[j], a, b, di, any_rest)
+    inner = left - first - (b - a - 1 - last)  # the faces between the first and last open face that are not open
+    whole = first == b - a or inner > 0  # (no open face, or other faces between them: the loop visits them all)
+    for part in range(2):
+        if whole:
+            lo, hi = (a, b) if part == 0 else (b, b)
         else:
-            crit, dn = _face_criterion(m, geo, j, i, y_face, dx, dy, kk, g, law, params, dry)
-        lock[j, i], f_m[j, i], f_n[j, i], f_t[j, i] = _hold_face(
-            crit, dn, s1, s2, open_[j, i], open_[jn, i_n], p_n[j, i], p_n[jn, i_n], u_n[j, i], u_n[jn, i_n],
-            u_t[j, i], u_t[jn, i_n], f, f_n[j, i], f_t[j, i], chi)
+            lo, hi = (a, a + first) if part == 0 else (a + last + 1, b)
+        for col in range(lo, hi):
+            i = max(col, 1)
+            i_n = i + di
+            if any_rest and lock[j, i] >= STEP_NEW_LEFT:
+                if lock[j, i] < STEP_LEFT:
+                    lock[j, i] += STEP_LEFT - STEP_NEW_LEFT
+                    continue
+            s1 = still[j, i]
+            s2 = still[jn, i_n]
+            f = f_m[j, i]
+            if s1 == MOVING and s2 == MOVING and not _against(f, u_n[j, i], u_n[jn, i_n]):
+                lock[j, i] = 0.0
+                continue
+            if _dry_face(m, geo, j, i, jn, i_n, dry):
+                lock[j, i] = 1.0
+                continue
+            if any_rest and _beside_rest(m, px, py, geo, j, i, jn, i_n, dry):
+                crit = crit_plane[j, i]
+                dn = drive_plane[j, i]
+            else:
+                crit, dn = _face_criterion(m, geo, j, i, y_face, dx, dy, kk, g, law, params, dry)
+            lock[j, i], f_m[j, i], f_n[j, i], f_t[j, i] = _hold_face(
+                crit, dn, s1, s2, open_[j, i], open_[jn, i_n], p_n[j, i], p_n[jn, i_n], u_n[j, i], u_n[jn, i_n],
+                u_t[j, i], u_t[jn, i_n], f, f_n[j, i], f_t[j, i], chi)
 
 
-@njit(**KERNEL)
+@njit(inline="always", cache=True, error_model="numpy")
 def _still_flags_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, spans, j, law, params, any_rest, dt, dx, dy, g,
                      curv, curv_force, dry):
     """The still flags (`_cell_still`, into work[W_STILL]) of row j of the box plus one: under Coulomb friction
@@ -1430,7 +1448,7 @@ def _still_flags_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, spans, j, 
                      curv, curv_force, law, params, dry)
 
 
-@njit(**KERNEL)
+@njit(inline="always", cache=True, error_model="numpy")
 def _held_faces_row(m, px, py, geo, work, box, spans, j, x_faces, y_faces, any_rest, dx, dy, kk, g, law, params, dry,
                     chi):
     """The held test (`_held_row`) of the x-faces of row j of the box (x_faces; the faces of its computed cells
@@ -1517,7 +1535,7 @@ def _clear_cells(m_out, px_out, py_out, j, a, b):
         py_out[j, i] = 0.0
 
 
-@njit(**KERNEL)
+@njit(inline="always", cache=True, error_model="numpy")
 def _update_cells_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, dt, geo, work, box, par, law, params, m_out,
                       px_out, py_out, spans, j):
     """The stage U_out = w_a U_a + w_b (U_b + dt L(U_b)) with the implicit friction projection on row j of the box
@@ -1717,7 +1735,7 @@ def _pipeline_rows(m_a, px_a, py_a, m, px, py, w_a, w_b, dt, geo, work, box, par
 
 @njit(parallel=True, cache=True, error_model="numpy")
 def hold_and_update(m_a, px_a, py_a, m, px, py, w_a, w_b, dt, geo, work, box, par, law, params, limiter, any_rest,
-                    m_out, px_out, py_out, bad_rows, rest_rows, spans):
+                    m_out, px_out, py_out, bad_rows, rest_rows, spans, pipe_rows):
     """One stage U_out = w_a U_a + w_b (U + dt L(U)) of length dt, with the locks of the faces, the flux into held
     material and the implicit friction projection, after `compute_fluxes` of the state U = (m, px, py) (it uses
     its film velocities and edits its fluxes). Returns the number of cells with h < 0 beyond round-off, plus 10^9
@@ -1733,7 +1751,7 @@ def hold_and_update(m_a, px_a, py_a, m, px, py, w_a, w_b, dt, geo, work, box, pa
       work[W_TX] / work[W_TY], over w_b), which U adds before the friction projection;
     - U: the update of the cell (`_update_cells_row`).
 
-    The four passes run row by row in chunks of PIPE_ROWS rows or more (`_pipeline_rows`), in parallel over the
+    The four passes run row by row in chunks of pipe_rows (>= 4) rows or more (`_pipeline_rows`), in parallel over the
     chunks, so that U reads what S and H wrote from the cache: at 1000 x 1000 the planes no longer fit in it, and
     on two cores memory bandwidth limited the separate sweeps. The rows at the inner chunk boundaries (S of the
     rows on both sides, H of the y-faces between them) are done first, in a parallel loop of their own, as
@@ -1783,7 +1801,7 @@ def hold_and_update(m_a, px_a, py_a, m, px, py, w_a, w_b, dt, geo, work, box, pa
     if j1 <= j0:
         return 0
     n_rows = j1 - j0
-    chunks = max(n_rows // PIPE_ROWS, 1)
+    chunks = max(n_rows // pipe_rows, 1)  # (chunks of pipe_rows >= 4 rows: the boundary rows of two never meet)
     for k in prange(1, chunks):
         # the rows at the boundary between chunks k - 1 and k
         a = j0 + (k * n_rows) // chunks
@@ -2172,7 +2190,7 @@ def advance(m, px, py, geo, work, peaks, box, par, ipar, law, params, series, mo
                 compute_fluxes(m, px, py, geo, work, box, par, lim_ipar, law, params, speed_rows, spans)
                 any_rest = rest_start  # the retried stage starts again from (m, px, py)
             bad = hold_and_update(m, px, py, m, px, py, 0.0, 1.0, dt, geo, work, box, par, law, params, limiter,
-                                  any_rest, m1, px1, py1, bad_rows, rest_rows, spans)
+                                  any_rest, m1, px1, py1, bad_rows, rest_rows, spans, ipar[I_PIPE_ROWS])
             flow[:] = 0.0
             weight = 1.0 if order == 1 else 0.5
             any_rest = rest_rows[box[0]:box[1]].sum() > 0
@@ -2181,7 +2199,8 @@ def advance(m, px, py, geo, work, peaks, box, par, ipar, law, params, series, mo
                 fill_ghosts(m1, px1, py1, geo, ipar, par, series, modes, time + dt, box)
                 compute_fluxes(m1, px1, py1, geo, work, box, par, lim_ipar, law, params, speed_rows, spans)
                 bad = hold_and_update(m, px, py, m1, px1, py1, 0.5, 0.5, dt, geo, work, box, par, law, params,
-                                      limiter, any_rest, m2, px2, py2, bad_rows, rest_rows, spans)
+                                      limiter, any_rest, m2, px2, py2, bad_rows, rest_rows, spans,
+                                      ipar[I_PIPE_ROWS])
                 any_rest = rest_rows[box[0]:box[1]].sum() > 0
                 _boundary_outflow(work, box, ny, nx, 0.5, flow, spans)
             if bad == 0:

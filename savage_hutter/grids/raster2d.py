@@ -146,7 +146,7 @@ class Raster2D:
                     curvature_force=False, slope_break="keep_speed",
                     density=1600.0, arrival_threshold=0.01, rest_fraction=-1.0, x0=0.0, y0=0.0,
                     gravity=k2d.G, threads=None, full_box=False, lazy_geometry=True,
-                    _fill_uncomputed=None) -> "Raster2D":
+                    _fill_uncomputed=None, _pipe_rows=k2d.PIPE_ROWS) -> "Raster2D":
         """Build a run from node arrays (shape (rows, cols), rows south to north).
 
         thickness: bed-normal release thickness (m); velocity_x/_y: map-view components of the
@@ -160,7 +160,8 @@ class Raster2D:
         bed-tangent speed of the momentum that inflowing mass carries into a cell of another slope,
         "map_velocity" carries its map-view velocity unchanged, the earlier default (core/raster2d._turn_inflow).
         _fill_uncomputed: for tests, the value of the
-        geometry planes that were never computed (None: the zero pages of np.zeros).
+        geometry planes that were never computed (None: the zero pages of np.zeros); _pipe_rows: for tests,
+        the rows per chunk of core/raster2d.hold_and_update (at least 4; same results for any value).
 
         The bed z is copied (unless it is a read-only float array without closed or non-finite cells, which
         is kept by reference), and the state, geometry and peak planes are lazily mapped zero pages: the
@@ -213,6 +214,9 @@ class Raster2D:
         ipar[k2d.I_LAW] = law.law_id
         ipar[k2d.I_BCW:k2d.I_BCN + 1] = codes
         ipar[k2d.I_FULL_BOX] = 1 if full_box else 0
+        if isinstance(_pipe_rows, bool) or not isinstance(_pipe_rows, (int, np.integer)) or _pipe_rows < 4:
+            raise ValueError(f"_pipe_rows: got {_pipe_rows!r}; allowed: an integer >= 4")
+        ipar[k2d.I_PIPE_ROWS] = _pipe_rows
         # the scalars of the bed metric, evaluated as the former eager bed metric did, and K g
         sc = np.zeros(g2d.SCALARS)
         sc[g2d.S_TWO_DX], sc[g2d.S_TWO_DY] = 2 * dx, 2 * dy
