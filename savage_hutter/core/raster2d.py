@@ -1432,6 +1432,13 @@ def _held_row(m, px, py, geo, work, j, a, b, y_face, any_rest, dx, dy, kk, g, la
 
 
 @njit(inline="always", cache=True, error_model="numpy")
+def _curvature_flags(par):
+    """(curv, curv_force) of par[P_CURV]: 1.0 where U^T H U enters the normal stress of the friction (P_CURV >= 1)
+    / the constraint force too (P_CURV >= 2), else 0.0."""
+    return 1.0 if par[P_CURV] >= 1.0 else 0.0, 1.0 if par[P_CURV] >= 2.0 else 0.0
+
+
+@njit(inline="always", cache=True, error_model="numpy")
 def _still_flags_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, spans, j, law, params, any_rest, dt, dx, dy, g,
                      curv, curv_force, dry):
     """The still flags (`_cell_still`, into work[W_STILL]) of row j of the box plus one: under Coulomb friction
@@ -1551,8 +1558,7 @@ def _update_cells_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, dt, geo, work,
     dry = par[P_DRY]
     level = par[P_LEVEL]
     g = par[P_G]
-    curv = 1.0 if par[P_CURV] >= 1.0 else 0.0
-    curv_force = 1.0 if par[P_CURV] >= 2.0 else 0.0
+    curv, curv_force = _curvature_flags(par)
     kg = par[P_K] * g
     turn = par[P_TURN] != 0.0
     rx = dt / dx
@@ -1687,37 +1693,29 @@ def _update_cells_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, dt, geo, work,
 
 @njit(**KERNEL)
 def _pipeline_rows(m_a, px_a, py_a, m, px, py, w_a, w_b, dt, geo, work, box, par, law, params, any_rest, m_out,
-                   px_out, py_out, bad_rows, rest_rows, spans, a, b, first, last):
+                   px_out, py_out, bad_rows, rest_rows, spans, a, b, last):
     """The passes S, H, T and U of `hold_and_update` on the rows a..b-1 of the box (a chunk), row by row: at row
     j the still flags of row j + 1 (S), the held test of the x-faces of row j and the y-faces between rows j and
     j + 1 (H), the slope-break momentum of row j (T, with par[P_TURN] = 1) and its update (U), so that U reads
     the planes S and H wrote a row before, from the cache. The order keeps every pass's inputs as the pass
     sweeps gave them: S reads the fluxes before H changes them (H of the faces of row j comes after S of rows j
-    and j + 1), and H, T and U read the flags and fluxes of the faces of row j once they are final. The lowest
-    chunk (first) starts with S of rows j0 - 1 and j0 and H of the y-faces below j0; for the others, and at the
-    top of every chunk but the last, `hold_and_update` did those rows before (S of rows a - 1, a and H of the
-    y-faces between them), as a chunk above or below may not have run yet."""
+    and j + 1), and H, T and U read the flags and fluxes of the faces of row j once they are final. At the bottom
+    of every chunk, and at the top of every chunk but the last, `hold_and_update` did the boundary rows before (S
+    of rows a - 1, a and H of the y-faces between them), as a chunk above or below may not have run yet."""
     ny = m.shape[0]
-    j0, j1 = box[0], box[1]
+    j1 = box[1]
     dx = par[P_DX]
     dy = par[P_DY]
     dry = par[P_DRY]
     chi = par[P_CHI]
     kk = par[P_K]
     g = par[P_G]
-    curv = 1.0 if par[P_CURV] >= 1.0 else 0.0
-    curv_force = 1.0 if par[P_CURV] >= 2.0 else 0.0
+    curv, curv_force = _curvature_flags(par)
     turn = par[P_TURN] != 0.0
     rx = dt / dx
     ry = dt / dy
     ux = work[W_UX]
     uy = work[W_UY]
-    if first:
-        for j in range(max(j0 - 1, 1), a + 1):
-            _still_flags_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, spans, j, law, params, any_rest, dt, dx,
-                             dy, g, curv, curv_force, dry)
-        _held_faces_row(m, px, py, geo, work, box, spans, j0 - 1, False, True, any_rest, dx, dy, kk, g, law, params,
-                        dry, chi)
     top = min(j1 + 1, ny - 1)  # the still flags cover the rows of the box plus one
     for j in range(a, b):
         if (j + 1 < b - 1 or last) and j + 1 < top:
@@ -1753,9 +1751,9 @@ def hold_and_update(m_a, px_a, py_a, m, px, py, w_a, w_b, dt, geo, work, box, pa
 
     The four passes run row by row in chunks of pipe_rows (>= 4) rows or more (`_pipeline_rows`), in parallel over the
     chunks, so that U reads what S and H wrote from the cache: at 1000 x 1000 the planes no longer fit in it, and
-    on two cores memory bandwidth limited the separate sweeps. The rows at the inner chunk boundaries (S of the
+    on two cores memory bandwidth limited the separate sweeps. The rows at the bottom of each chunk (S of the
     rows on both sides, H of the y-faces between them) are done first, in a parallel loop of their own, as
-    either chunk may run first. The results are those of four separate sweeps, bit for bit."""
+    the chunk below may run first. The results are those of four separate sweeps, bit for bit."""
     ny, nx = m.shape
     j0, j1, i0, i1 = box[0], box[1], box[2], box[3]
     dx = par[P_DX]
@@ -1764,8 +1762,7 @@ def hold_and_update(m_a, px_a, py_a, m, px, py, w_a, w_b, dt, geo, work, box, pa
     chi = par[P_CHI]
     kk = par[P_K]
     g = par[P_G]
-    curv = 1.0 if par[P_CURV] >= 1.0 else 0.0
-    curv_force = 1.0 if par[P_CURV] >= 2.0 else 0.0
+    curv, curv_force = _curvature_flags(par)
     ux = work[W_UX]
     uy = work[W_UY]
     # with any_rest (the state may hold wet cells at rest): the step flags of the resting cells of the box
@@ -1802,10 +1799,10 @@ def hold_and_update(m_a, px_a, py_a, m, px, py, w_a, w_b, dt, geo, work, box, pa
         return 0
     n_rows = j1 - j0
     chunks = max(n_rows // pipe_rows, 1)  # (chunks of pipe_rows >= 4 rows: the boundary rows of two never meet)
-    for k in prange(1, chunks):
-        # the rows at the boundary between chunks k - 1 and k
+    for k in prange(chunks):
+        # the rows at the bottom of chunk k: S of rows a - 1 and a, H of the y-faces between them
         a = j0 + (k * n_rows) // chunks
-        for j in range(a - 1, a + 1):
+        for j in range(max(a - 1, 1), a + 1):
             _still_flags_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, spans, j, law, params, any_rest, dt, dx,
                              dy, g, curv, curv_force, dry)
         _held_faces_row(m, px, py, geo, work, box, spans, a - 1, False, True, any_rest, dx, dy, kk, g, law, params,
@@ -1814,7 +1811,7 @@ def hold_and_update(m_a, px_a, py_a, m, px, py, w_a, w_b, dt, geo, work, box, pa
         a = j0 + (k * n_rows) // chunks
         b = j0 + ((k + 1) * n_rows) // chunks
         _pipeline_rows(m_a, px_a, py_a, m, px, py, w_a, w_b, dt, geo, work, box, par, law, params, any_rest, m_out,
-                       px_out, py_out, bad_rows, rest_rows, spans, a, b, k == 0, k == chunks - 1)
+                       px_out, py_out, bad_rows, rest_rows, spans, a, b, k == chunks - 1)
     total = 0
     for j in range(j0, j1):
         total += bad_rows[j]
