@@ -3,6 +3,7 @@
 - computing only the wet bounding box plus a halo gives bit-for-bit the results of computing the whole grid;
 - the parallel kernels give bit-for-bit the same results on 1 and 2 numba threads (no reduction whose
   order depends on the thread count);
+- the branch-free row functions of the common cells give the bits of the general per-cell code;
 - the `threads` knob is checked.
 No timing here (the speed is measured by experiments/benchmarks/run.py)."""
 from __future__ import annotations
@@ -108,6 +109,37 @@ def test_pipeline_chunks_bit_for_bit(order):
     for bad in (3, 0, 4.0, True):
         with pytest.raises(ValueError, match="_pipe_rows"):
             dem_scene(order, law, boundary=WALLS, _pipe_rows=bad)
+
+
+@pytest.mark.parametrize("order", [1, 2])
+@pytest.mark.parametrize("slope_break", ["keep_speed", "map_velocity"])
+def test_common_paths_give_the_bits_of_the_general_code(order, slope_break):
+    """The branch-free row functions of the still flags and the update (`_still_row`, `_update_row`; the latter
+    adds the slope-break momentum in the rows that have a slope break) give bit for bit, the sign of zero
+    included, what the general per-cell code gives (`_common_paths=False`). The bed is rough on its northern
+    half (a slope break at nearly every cell there) and a plane on its southern half; the release spans both,
+    and walls bring material to rest."""
+    rng = np.random.default_rng(11)
+    X, Y = centred_grid(64, 2.0)
+    z = tilted_plane(24.0, 250.0, X, Y) + np.where(Y > 0.0, 0.3 * rng.standard_normal(X.shape), 0.0)
+    h = np.where(np.hypot(X, Y - 20.0) < 14.0, 2.0, 0.0)
+    law = {"law": "coulomb", "delta_deg": 20.0}
+    runs = [Raster2D.from_arrays(z, 2.0, thickness=h, order=order, friction_law=law, boundary=WALLS,
+                                 slope_break=slope_break, arrival_threshold=0.05, _common_paths=common)
+            for common in (True, False)]
+    for t in (1.0, 3.0, 8.0):
+        for run in runs:
+            assert run.advance(t) == 0
+        assert_same(*runs)
+        for name in ("px", "py"):
+            np.testing.assert_array_equal(np.signbit(getattr(runs[0], name)), np.signbit(getattr(runs[1], name)),
+                                          err_msg=name)
+        wet = runs[0].thickness > 1e-3
+        assert np.any(wet & (runs[0].speed == 0.0)), "no material at rest: the resting-material paths do not run"
+    moving = (runs[0].thickness > 1e-3) & (runs[0].speed > 0.0)
+    assert np.any(moving & (Y > 2.0)) and np.any(moving & (Y < -2.0)), "the flow does not cross both halves"
+    with pytest.raises(ValueError, match="_common_paths"):
+        Raster2D.from_arrays(z, 2.0, thickness=h, _common_paths=1)
 
 
 def test_threads_knob_is_checked_and_restores_the_default():

@@ -181,9 +181,11 @@ SLOPE_BREAKS = ("map_velocity", "keep_speed")  # the names of par[P_TURN] = 0, 1
 
 # integer parameters
 # (I_FULL_BOX: 1 computes the whole interior every step instead of the wet bounding box, for tests;
-# I_PIPE_ROWS: the rows per chunk of `hold_and_update`, at least 4, PIPE_ROWS but in tests)
-(I_ORDER, I_LIMITER, I_LAW, I_BCW, I_BCE, I_BCS, I_BCN, I_FULL_BOX, I_PIPE_ROWS) = range(9)
-INT_ROWS = 9
+# I_PIPE_ROWS: the rows per chunk of `hold_and_update`, at least 4, PIPE_ROWS but in tests;
+# I_COMMON_PATHS: 1 (0 in tests) sends the common cells of S and U to the branch-free row functions `_still_row` and
+# `_update_row`, which give the same bits as the general per-cell code)
+(I_ORDER, I_LIMITER, I_LAW, I_BCW, I_BCE, I_BCS, I_BCN, I_FULL_BOX, I_PIPE_ROWS, I_COMMON_PATHS) = range(10)
+INT_ROWS = 10
 
 # the per-row column spans of `set_spans` (rows 2k, 2k + 1 of the spans array: [lo, hi) per row)
 SPAN_CELLS, SPAN_RING, SPAN_READ = range(3)
@@ -1240,10 +1242,12 @@ def _turn_row(lx, ly, fxm, fym, ux, uy, sx, sy, open_, planar, turn_x, turn_y, j
     """The slope-break momentum (x, y) over w_b of the cells a..b-1 of row j in a stage, into turn_x / turn_y:
     `_turn_inflow` of the mass fluxes of each cell's four faces (`_cell_mass_fluxes`; rx = dt/dx, ry = dt/dy),
     the pairs of faces summed first, so that a mirrored or transposed stencil rounds alike. Only the open cells
-    whose neighbours have other slopes (W_PLANAR 2) are read by `_update_cells_row`; the flags are set at the first
-    visit (`_planar_flag`). A row without such cells is skipped; in the others every cell is computed, without
-    branches (`_turn_inflow`), so that the loop vectorises, and the values of the other cells are not
-    read. A row function, called by `hold_and_update`: one compiled copy, one call per row."""
+    whose neighbours have other slopes (W_PLANAR 2) take it on the general path of `_update_cells_row`; the flags
+    are set at the first visit (`_planar_flag`). Returns the number of those cells. A row without them is skipped
+    (its W_TX / W_TY keep older values, which nothing reads); in the others every cell is computed, without
+    branches (`_turn_inflow`), so that the loop vectorises, and the cells whose neighbours share their slope get
+    +0.0 (every face's inflow is zero: `_same_slope`), which the common path of `_update_row` adds. A row
+    function, called by `hold_and_update`: one compiled copy, one call per row."""
     j = max(j, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
     bent = 0
     for col in range(a, b):
@@ -1254,7 +1258,7 @@ def _turn_row(lx, ly, fxm, fym, ux, uy, sx, sy, open_, planar, turn_x, turn_y, j
             planar[j, i] = flag
         bent += 1 if flag == 2.0 and open_[j, i] != 0.0 else 0
     if bent == 0:
-        return
+        return 0
     jc = np.uint64(j)
     js = np.uint64(j - 1)
     jn = np.uint64(j + 1)
@@ -1272,6 +1276,7 @@ def _turn_row(lx, ly, fxm, fym, ux, uy, sx, sy, open_, planar, turn_x, turn_y, j
         tnx, tny = _turn_inflow(-f_n, ux[jn, i], uy[jn, i], sx[jn, i], sy[jn, i], s_x, s_y)
         turn_x[jc, i] = chi * (rx * (wx + ex) + ry * (tsx + tnx))
         turn_y[jc, i] = chi * (rx * (wy + ey) + ry * (tsy + tny))
+    return bent
 
 
 @njit(**NO_NRT)
@@ -1440,15 +1445,15 @@ def _curvature_flags(par):
 
 @njit(inline="always", cache=True, error_model="numpy")
 def _still_flags_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, spans, j, law, params, any_rest, dt, dx, dy, g,
-                     curv, curv_force, dry):
+                     curv, curv_force, dry, common_paths):
     """The still flags (`_cell_still`, into work[W_STILL]) of row j of the box plus one: under Coulomb friction
-    without resting material (no step faces), the computed cells on the branch-free path of `_still_row`, the
-    ring cells around them by `_still_cells_row`; otherwise every cell by `_still_cells_row`. One call per row
-    (the pass S of `hold_and_update`)."""
+    without resting material (no step faces), the computed cells on the branch-free path of `_still_row` (unless
+    common_paths is false, for tests), the ring cells around them by `_still_cells_row`; otherwise every cell by
+    `_still_cells_row`. One call per row (the pass S of `hold_and_update`)."""
     nx = m.shape[1]
     ca, cb = _cell_span(spans, box, j)
     ra, rb = _span(spans, SPAN_RING, j, max(box[2] - 1, 1), min(box[3] + 1, nx - 1))
-    common = law == COULOMB and not any_rest and cb > ca
+    common = common_paths and law == COULOMB and not any_rest and cb > ca
     if common:
         _still_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, j, ca, cb, dt, dx, dy, g, curv, curv_force, params, dry)
     _still_cells_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, j, ra, rb, ca, cb, common, any_rest, dt, dx, dy, g,
@@ -1470,65 +1475,88 @@ def _held_faces_row(m, px, py, geo, work, box, spans, j, x_faces, y_faces, any_r
         _held_row(m, px, py, geo, work, j, ya, yb, True, any_rest, dx, dy, kk, g, law, params, dry, chi)
 
 
+@njit(inline="always", cache=True, error_model="numpy")
+def _common_cell(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, jc, i, js, iw, rx, ry, dt, g, curv, curv_force,
+                 level, tau, mu, bent_row, dry):
+    """(m, px, py) after the stage of cell (jc, i) on the common path of `_update_row`, and whether the cell is
+    common. bent_row (a literal of the caller's loop): the row has cells with a slope break, and `_turn_row` wrote
+    W_TX / W_TY for every cell of it, +0.0 for the cells without one; the slope-break momentum w_b W_TX is then
+    added to every cell, as `_update_cells_row` adds it to those with one (adding +0.0 changes no value, only a
+    momentum component of -0.0 would become +0.0). The add is unconditional: a select between the two sums
+    stopped LLVM from vectorising the loop (2.3x slower)."""
+    f_w = work[W_FXM, jc, iw]
+    f_e = work[W_FXM, jc, i]
+    f_s = work[W_FYM, js, i]
+    f_n = work[W_FYM, jc, i]
+    mb = m_b[jc, i]
+    m_stage = mb - (rx * (f_e - f_w) + ry * (f_n - f_s))
+    m_new = w_a * m_a[jc, i] + w_b * m_stage
+    m_src = mb + level * (m_stage - mb)
+    c = geo[GEO_C, jc, i]
+    s_x = geo[GEO_SX, jc, i]
+    s_y = geo[GEO_SY, jc, i]
+    qx, qy, g_n = _stage_momentum(px_a, py_a, w_a, w_b, px_b, py_b, work, geo, jc, i, js, iw, work[W_UX, jc, i],
+                                  work[W_UY, jc, i], m_src, rx, ry, dt, g, curv, curv_force)
+    if bent_row:
+        qx += w_b * work[W_TX, jc, i]
+        qy += w_b * work[W_TY, jc, i]
+    proj = s_x * qx + s_y * qy
+    q_mag = math.sqrt(qx * qx + qy * qy + proj * proj)
+    target = c * q_mag
+    s_new = target - tau * mu * g_n * c * m_src
+    ratio = s_new / target
+    qx_new = qx * ratio
+    qy_new = qy * ratio
+    # (& and |, not and / or: a load behind a short-circuit test is conditional, a masked load in SIMD; a MOVING
+    # cell is open: `_cell_still`)
+    open_faces = ((work[W_LX, jc, iw] == 0.0) & (work[W_LX, jc, i] == 0.0) & (work[W_LY, js, i] == 0.0)
+                  & (work[W_LY, jc, i] == 0.0))
+    common = ((m_stage >= 0.0) & (work[W_STILL, jc, i] == MOVING) & open_faces & (q_mag > 0.0) & (s_new >= 0.0)
+              & (m_src > 0.0) & (m_new * c > dry) & (m_new * c >= 1e4 * dry) & (m_new >= 0.0)
+              & ((qx_new != 0.0) | (qy_new != 0.0))
+              & is_finite(m_new) & is_finite(qx_new) & is_finite(qy_new))
+    return m_new, qx_new, qy_new, common
+
+
 @njit(**KERNEL)
 def _update_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, a, b, rx, ry, dt, g, curv, curv_force,
-                level, tau, mu, turn, dry, m_out, px_out, py_out, general):
+                level, tau, mu, bent_row, dry, m_out, px_out, py_out, general):
     """The common case of `_update_cells_row` for the cells a..b-1 of row j, with the same arithmetic but without
     branches, so that the loop vectorises (the update 2.1x faster at 600 x 600, order 1): in a Coulomb run
     (friction coefficient mu), an open cell that moves (W_STILL MOVING) with its four faces unlocked, which
-    friction does not stop in the stage, with no slope-break momentum (W_PLANAR 1, or `turn` false), thicker
-    than 10^4 h_dry after the stage, with h >= 0 and a finite state that still moves. It writes (m, px, py)_out
-    as `_update_cells_row` does and general[i] = 0 for these cells, else 1: `_update_cells_row` computes those on its
-    general path, which overwrites the outputs (and counts the resting and the bad cells; a common cell is
-    neither). Returns the number of cells a..b-1 left to the general path. (Adding the slope-break momentum
-    here, as W_TX / W_TY, two more arrays in the loop, stopped LLVM from vectorising it: 2.4x slower.)"""
-    lx = work[W_LX]
-    ly = work[W_LY]
-    still = work[W_STILL]
-    planar = work[W_PLANAR]
-    fxm = work[W_FXM]
-    fym = work[W_FYM]
-    uxb = work[W_UX]
-    uyb = work[W_UY]
+    friction does not stop in the stage, thicker than 10^4 h_dry after the stage, with h >= 0 and a finite state
+    that still moves (`_common_cell`), the slope-break momentum included where the row has a slope break
+    (bent_row, from `_turn_row`). It writes (m, px, py)_out as `_update_cells_row` does and general[i] = 0 for
+    these cells, else 1: `_update_cells_row` computes those on its general path, which overwrites the outputs
+    (and counts the resting and the bad cells; a common cell is neither). Returns the number of cells a..b-1
+    left to the general path. Two loops, with and without the slope-break momentum (on a plane, and without
+    `slope_break = "keep_speed"`, the loop reads no W_TX / W_TY)."""
     jc = np.uint64(j)
     js = np.uint64(j - 1)
     left = 0
-    for k in range(b - a):
-        # unsigned indices: no wrap-around test per access (see `_flux_row`)
-        i = np.uint64(a + k)
-        iw = np.uint64(a + k - 1)
-        f_w = fxm[jc, iw]
-        f_e = fxm[jc, i]
-        f_s = fym[js, i]
-        f_n = fym[jc, i]
-        mb = m_b[jc, i]
-        m_stage = mb - (rx * (f_e - f_w) + ry * (f_n - f_s))
-        m_new = w_a * m_a[jc, i] + w_b * m_stage
-        m_src = mb + level * (m_stage - mb)
-        c = geo[GEO_C, jc, i]
-        s_x = geo[GEO_SX, jc, i]
-        s_y = geo[GEO_SY, jc, i]
-        qx, qy, g_n = _stage_momentum(px_a, py_a, w_a, w_b, px_b, py_b, work, geo, jc, i, js, iw, uxb[jc, i],
-                                      uyb[jc, i], m_src, rx, ry, dt, g, curv, curv_force)
-        proj = s_x * qx + s_y * qy
-        q_mag = math.sqrt(qx * qx + qy * qy + proj * proj)
-        target = c * q_mag
-        s_new = target - tau * mu * g_n * c * m_src
-        ratio = s_new / target
-        qx_new = qx * ratio
-        qy_new = qy * ratio
-        # (& and |, not and / or: a load behind a short-circuit test is conditional, a masked load in SIMD)
-        open_faces = (lx[jc, iw] == 0.0) & (lx[jc, i] == 0.0) & (ly[js, i] == 0.0) & (ly[jc, i] == 0.0)
-        common = ((geo[GEO_OPEN, jc, i] != 0.0) & (m_stage >= 0.0) & (still[jc, i] == MOVING) & open_faces
-                  & ((not turn) | (planar[jc, i] == 1.0)) & (q_mag > 0.0) & (s_new >= 0.0)
-                  & (m_src > 0.0) & (m_new * c > dry) & (m_new * c >= 1e4 * dry) & (m_new >= 0.0)
-                  & ((qx_new != 0.0) | (qy_new != 0.0))
-                  & is_finite(m_new) & is_finite(qx_new) & is_finite(qy_new))
-        m_out[jc, i] = m_new
-        px_out[jc, i] = qx_new
-        py_out[jc, i] = qy_new
-        general[i] = 0 if common else 1
-        left += 0 if common else 1
+    if bent_row:
+        for k in range(b - a):
+            # unsigned indices: no wrap-around test per access (see `_flux_row`)
+            i = np.uint64(a + k)
+            m_new, qx_new, qy_new, common = _common_cell(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, jc, i,
+                                                         js, np.uint64(a + k - 1), rx, ry, dt, g, curv, curv_force,
+                                                         level, tau, mu, True, dry)
+            m_out[jc, i] = m_new
+            px_out[jc, i] = qx_new
+            py_out[jc, i] = qy_new
+            general[i] = 0 if common else 1
+            left += 0 if common else 1
+    else:
+        for k in range(b - a):
+            i = np.uint64(a + k)
+            m_new, qx_new, qy_new, common = _common_cell(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, jc, i,
+                                                         js, np.uint64(a + k - 1), rx, ry, dt, g, curv, curv_force,
+                                                         level, tau, mu, False, dry)
+            m_out[jc, i] = m_new
+            px_out[jc, i] = qx_new
+            py_out[jc, i] = qy_new
+            general[i] = 0 if common else 1
+            left += 0 if common else 1
     return left
 
 
@@ -1544,13 +1572,14 @@ def _clear_cells(m_out, px_out, py_out, j, a, b):
 
 @njit(inline="always", cache=True, error_model="numpy")
 def _update_cells_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, dt, geo, work, box, par, law, params, m_out,
-                      px_out, py_out, spans, j):
+                      px_out, py_out, spans, j, bent_row, common_paths):
     """The stage U_out = w_a U_a + w_b (U_b + dt L(U_b)) with the implicit friction projection on row j of the box
     (the pass U of `hold_and_update`), from the fluxes, locks and film velocities of `compute_fluxes(U_b)` and
     the held test. The common cells of the row (moving, unlocked, Coulomb, thick) go through the branch-free row
     function `_update_row`, the others through the general loop below; both give the same bits. Updates the
     computed cells of `set_spans` (SPAN_CELLS); the other cells of the row within SPAN_READ, which the next stage
-    reads, are dry at rest and get zeros. Returns (bad, resting): the number of cells with h < 0 beyond round-off
+    reads, are dry at rest and get zeros. bent_row: `_turn_row` found cells with a slope break in the row (and
+    wrote W_TX / W_TY for all its cells). common_paths false (tests) sends every cell to the general loop. Returns (bad, resting): the number of cells with h < 0 beyond round-off
     plus 10^9 per non-finite value, and the number of wet cells at rest (P = 0) after the stage."""
     i0, i1 = box[2], box[3]
     dx = par[P_DX]
@@ -1583,9 +1612,9 @@ def _update_cells_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, dt, geo, work,
     # the common cells of the row on a branch-free path (`_update_row`), the others below
     general = np.ones(rb, dtype=np.int8)
     left = cb - ca
-    if cb > ca and law == COULOMB:
+    if cb > ca and law == COULOMB and common_paths:
         left = _update_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, ca, cb, rx, ry, dt, g, curv,
-                           curv_force, level, tau, params[0], turn, dry, m_out, px_out, py_out, general)
+                           curv_force, level, tau, params[0], bent_row, dry, m_out, px_out, py_out, general)
     if left == 0:
         # every computed cell of the row took the common path: the loop below has only the cells outside
         # them to clear (as it would), and no counts
@@ -1693,7 +1722,7 @@ def _update_cells_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, dt, geo, work,
 
 @njit(**KERNEL)
 def _pipeline_rows(m_a, px_a, py_a, m, px, py, w_a, w_b, dt, geo, work, box, par, law, params, any_rest, m_out,
-                   px_out, py_out, bad_rows, rest_rows, spans, a, b, last):
+                   px_out, py_out, bad_rows, rest_rows, spans, a, b, last, common_paths):
     """The passes S, H, T and U of `hold_and_update` on the rows a..b-1 of the box (a chunk), row by row: at row
     j the still flags of row j + 1 (S), the held test of the x-faces of row j and the y-faces between rows j and
     j + 1 (H), the slope-break momentum of row j (T, with par[P_TURN] = 1) and its update (U), so that U reads
@@ -1720,20 +1749,22 @@ def _pipeline_rows(m_a, px_a, py_a, m, px, py, w_a, w_b, dt, geo, work, box, par
     for j in range(a, b):
         if (j + 1 < b - 1 or last) and j + 1 < top:
             _still_flags_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, spans, j + 1, law, params, any_rest, dt,
-                             dx, dy, g, curv, curv_force, dry)
+                             dx, dy, g, curv, curv_force, dry, common_paths)
         _held_faces_row(m, px, py, geo, work, box, spans, j, True, j < b - 1 or last, any_rest, dx, dy, kk, g, law,
                         params, dry, chi)
+        bent = 0
         if turn:
             ca, cb = _cell_span(spans, box, j)
-            _turn_row(work[W_LX], work[W_LY], work[W_FXM], work[W_FYM], ux, uy, geo[GEO_SX], geo[GEO_SY], geo[GEO_OPEN],
-                      work[W_PLANAR], work[W_TX], work[W_TY], j, ca, cb, rx, ry, chi)
+            bent = _turn_row(work[W_LX], work[W_LY], work[W_FXM], work[W_FYM], ux, uy, geo[GEO_SX], geo[GEO_SY],
+                             geo[GEO_OPEN], work[W_PLANAR], work[W_TX], work[W_TY], j, ca, cb, rx, ry, chi)
         bad_rows[j], rest_rows[j] = _update_cells_row(m_a, px_a, py_a, m, px, py, w_a, w_b, dt, geo, work, box, par,
-                                                      law, params, m_out, px_out, py_out, spans, j)
+                                                      law, params, m_out, px_out, py_out, spans, j, bent > 0,
+                                                      common_paths)
 
 
 @njit(parallel=True, cache=True, error_model="numpy")
 def hold_and_update(m_a, px_a, py_a, m, px, py, w_a, w_b, dt, geo, work, box, par, law, params, limiter, any_rest,
-                    m_out, px_out, py_out, bad_rows, rest_rows, spans, pipe_rows):
+                    m_out, px_out, py_out, bad_rows, rest_rows, spans, ipar):
     """One stage U_out = w_a U_a + w_b (U + dt L(U)) of length dt, with the locks of the faces, the flux into held
     material and the implicit friction projection, after `compute_fluxes` of the state U = (m, px, py) (it uses
     its film velocities and edits its fluxes). Returns the number of cells with h < 0 beyond round-off, plus 10^9
@@ -1749,7 +1780,7 @@ def hold_and_update(m_a, px_a, py_a, m, px, py, w_a, w_b, dt, geo, work, box, pa
       work[W_TX] / work[W_TY], over w_b), which U adds before the friction projection;
     - U: the update of the cell (`_update_cells_row`).
 
-    The four passes run row by row in chunks of pipe_rows (>= 4) rows or more (`_pipeline_rows`), in parallel over the
+    The four passes run row by row in chunks of ipar[I_PIPE_ROWS] (>= 4) rows or more (`_pipeline_rows`), in parallel over the
     chunks, so that U reads what S and H wrote from the cache: at 1000 x 1000 the planes no longer fit in it, and
     on two cores memory bandwidth limited the separate sweeps. The rows at the bottom of each chunk (S of the
     rows on both sides, H of the y-faces between them) are done first, in a parallel loop of their own, as
@@ -1763,6 +1794,8 @@ def hold_and_update(m_a, px_a, py_a, m, px, py, w_a, w_b, dt, geo, work, box, pa
     kk = par[P_K]
     g = par[P_G]
     curv, curv_force = _curvature_flags(par)
+    pipe_rows = ipar[I_PIPE_ROWS]
+    common_paths = ipar[I_COMMON_PATHS] != 0
     ux = work[W_UX]
     uy = work[W_UY]
     # with any_rest (the state may hold wet cells at rest): the step flags of the resting cells of the box
@@ -1804,14 +1837,14 @@ def hold_and_update(m_a, px_a, py_a, m, px, py, w_a, w_b, dt, geo, work, box, pa
         a = j0 + (k * n_rows) // chunks
         for j in range(max(a - 1, 1), a + 1):
             _still_flags_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, spans, j, law, params, any_rest, dt, dx,
-                             dy, g, curv, curv_force, dry)
+                             dy, g, curv, curv_force, dry, common_paths)
         _held_faces_row(m, px, py, geo, work, box, spans, a - 1, False, True, any_rest, dx, dy, kk, g, law, params,
                         dry, chi)
     for k in prange(chunks):
         a = j0 + (k * n_rows) // chunks
         b = j0 + ((k + 1) * n_rows) // chunks
         _pipeline_rows(m_a, px_a, py_a, m, px, py, w_a, w_b, dt, geo, work, box, par, law, params, any_rest, m_out,
-                       px_out, py_out, bad_rows, rest_rows, spans, a, b, k == chunks - 1)
+                       px_out, py_out, bad_rows, rest_rows, spans, a, b, k == chunks - 1, common_paths)
     total = 0
     for j in range(j0, j1):
         total += bad_rows[j]
@@ -2187,7 +2220,7 @@ def advance(m, px, py, geo, work, peaks, box, par, ipar, law, params, series, mo
                 compute_fluxes(m, px, py, geo, work, box, par, lim_ipar, law, params, speed_rows, spans)
                 any_rest = rest_start  # the retried stage starts again from (m, px, py)
             bad = hold_and_update(m, px, py, m, px, py, 0.0, 1.0, dt, geo, work, box, par, law, params, limiter,
-                                  any_rest, m1, px1, py1, bad_rows, rest_rows, spans, ipar[I_PIPE_ROWS])
+                                  any_rest, m1, px1, py1, bad_rows, rest_rows, spans, ipar)
             flow[:] = 0.0
             weight = 1.0 if order == 1 else 0.5
             any_rest = rest_rows[box[0]:box[1]].sum() > 0
@@ -2196,8 +2229,7 @@ def advance(m, px, py, geo, work, peaks, box, par, ipar, law, params, series, mo
                 fill_ghosts(m1, px1, py1, geo, ipar, par, series, modes, time + dt, box)
                 compute_fluxes(m1, px1, py1, geo, work, box, par, lim_ipar, law, params, speed_rows, spans)
                 bad = hold_and_update(m, px, py, m1, px1, py1, 0.5, 0.5, dt, geo, work, box, par, law, params,
-                                      limiter, any_rest, m2, px2, py2, bad_rows, rest_rows, spans,
-                                      ipar[I_PIPE_ROWS])
+                                      limiter, any_rest, m2, px2, py2, bad_rows, rest_rows, spans, ipar)
                 any_rest = rest_rows[box[0]:box[1]].sum() > 0
                 _boundary_outflow(work, box, ny, nx, 0.5, flow, spans)
             if bad == 0:

@@ -146,7 +146,7 @@ class Raster2D:
                     curvature_force=False, slope_break="keep_speed",
                     density=1600.0, arrival_threshold=0.01, rest_fraction=-1.0, x0=0.0, y0=0.0,
                     gravity=k2d.G, threads=None, full_box=False, lazy_geometry=True,
-                    _fill_uncomputed=None, _pipe_rows=k2d.PIPE_ROWS) -> "Raster2D":
+                    _fill_uncomputed=None, _pipe_rows=k2d.PIPE_ROWS, _common_paths=True) -> "Raster2D":
         """Build a run from node arrays (shape (rows, cols), rows south to north).
 
         thickness: bed-normal release thickness (m); velocity_x/_y: map-view components of the
@@ -161,7 +161,9 @@ class Raster2D:
         "map_velocity" carries its map-view velocity unchanged, the earlier default (core/raster2d._turn_inflow).
         _fill_uncomputed: for tests, the value of the
         geometry planes that were never computed (None: the zero pages of np.zeros); _pipe_rows: for tests,
-        the rows per chunk of core/raster2d.hold_and_update (at least 4; same results for any value).
+        the rows per chunk of core/raster2d.hold_and_update (at least 4; same results for any value);
+        _common_paths: for tests, False sends every cell of the still flags and the update to the general per-cell
+        code instead of the branch-free row functions (same results).
 
         The bed z is copied (unless it is a read-only float array without closed or non-finite cells, which
         is kept by reference), and the state, geometry and peak planes are lazily mapped zero pages: the
@@ -217,6 +219,9 @@ class Raster2D:
         if isinstance(_pipe_rows, bool) or not isinstance(_pipe_rows, (int, np.integer)) or _pipe_rows < 4:
             raise ValueError(f"_pipe_rows: got {_pipe_rows!r}; allowed: an integer >= 4")
         ipar[k2d.I_PIPE_ROWS] = _pipe_rows
+        if not isinstance(_common_paths, bool):
+            raise ValueError(f"_common_paths: got {_common_paths!r}; allowed: True or False")
+        ipar[k2d.I_COMMON_PATHS] = 1 if _common_paths else 0
         # the scalars of the bed metric, evaluated as the former eager bed metric did, and K g
         sc = np.zeros(g2d.SCALARS)
         sc[g2d.S_TWO_DX], sc[g2d.S_TWO_DY] = 2 * dx, 2 * dy
