@@ -183,9 +183,11 @@ SLOPE_BREAKS = ("map_velocity", "keep_speed")  # the names of par[P_TURN] = 0, 1
 # (I_FULL_BOX: 1 computes the whole interior every step instead of the wet bounding box, for tests;
 # I_PIPE_ROWS: the rows per chunk of `hold_and_update`, at least 4, PIPE_ROWS but in tests;
 # I_COMMON_PATHS: 1 (0 in tests) sends the common cells of S and U to the branch-free row functions `_still_row` and
-# `_update_row`, which give the same bits as the general per-cell code)
-(I_ORDER, I_LIMITER, I_LAW, I_BCW, I_BCE, I_BCS, I_BCN, I_FULL_BOX, I_PIPE_ROWS, I_COMMON_PATHS) = range(10)
-INT_ROWS = 10
+# `_update_row`, which give the same bits as the general per-cell code;
+# I_THREADS: the numba threads the parallel loops deal their rows out to (`_spread`), set by the driver before each
+# call: numba.get_num_threads() inside a kernel would stop numba from caching it; any value >= 1 gives the same results)
+(I_ORDER, I_LIMITER, I_LAW, I_BCW, I_BCE, I_BCS, I_BCN, I_FULL_BOX, I_PIPE_ROWS, I_COMMON_PATHS, I_THREADS) = range(11)
+INT_ROWS = 11
 
 # the per-row column spans of `set_spans` (rows 2k, 2k + 1 of the spans array: [lo, hi) per row)
 SPAN_CELLS, SPAN_RING, SPAN_READ = range(3)
@@ -547,6 +549,26 @@ def _film_row(m, p, q, up, uq, a, b, dry):
 
 
 @njit(inline="always", cache=True, error_model="numpy")
+def _spread(q, n, threads):
+    """The index (0..n-1) that iteration q of `for q in prange(n)` works on, so that the threads take the indices
+    round-robin: numba's static schedule gives each of the threads a contiguous block of q (n / threads of them),
+    and block t maps to t, t + threads, t + 2 threads, ... (a bijection of 0..n-1). The rows of a flow on real
+    terrain are far from equal work: on avaKot's runout the resting cells sit in one half of the box, which a
+    split into two halves gave to one thread (two threads took longer than one). Results do not depend on
+    which thread does an index."""
+    base = n // threads
+    extra = n - base * threads  # the first `extra` residue classes hold base + 1 indices
+    big = extra * (base + 1)
+    if q < big:
+        r = q // (base + 1)
+        o = q - r * (base + 1)
+    else:
+        r = extra + (q - big) // base
+        o = q - big - (r - extra) * base
+    return r + o * threads
+
+
+@njit(inline="always", cache=True, error_model="numpy")
 def _span(spans, k, j, lo, hi):
     """Columns [a, b) of row j in span k (SPAN_CELLS, SPAN_RING or SPAN_READ) of `set_spans`, within [lo, hi)
     (empty: a = b)."""
@@ -746,7 +768,9 @@ def compute_fluxes(m, px, py, geo, work, box, par, ipar, law, params, speed_rows
     o = i0 - 1
     width = i1 + 1 - o
     nbuf = 1 if first_order else width
-    for b in prange(nb):
+    threads = max(ipar[I_THREADS], 1)
+    for q in prange(nb):
+        b = _spread(q, nb, threads)
         ja = j0 - 1 + (rows * b) // nb
         jb = j0 - 1 + (rows * (b + 1)) // nb
         speed = np.zeros(width)
@@ -1807,17 +1831,18 @@ def hold_and_update(m_a, px_a, py_a, m, px, py, w_a, w_b, dt, geo, work, box, pa
     # the held test computes the others where it needs them)
     # (the passes for resting material sit under `if any_rest:`: numba runs a prange whose bounds are a conditional
     # expression serially, which it did with these two until session 10)
+    threads = max(ipar[I_THREADS], 1)
     if any_rest:
-        for row in prange(j0 - 1, j1):
-            j = max(row, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
+        for q in prange(j1 - j0 + 1):
+            j = max(j0 - 1 + _spread(q, j1 - j0 + 1, threads), 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
             ca, cb = _cell_span(spans, box, j)
             if j >= j0 and cb > ca:
                 _rest_criteria_row(m, px, py, geo, work, j, ca - 1, cb, False, dx, dy, kk, g, law, params, dry)
             na, nb = _cell_span(spans, box, j + 1)
             ya, yb = _hull(ca, cb, na, nb, na, nb)
             _rest_criteria_row(m, px, py, geo, work, j, ya, yb, True, dx, dy, kk, g, law, params, dry)
-        for row in prange(j0, j1):
-            j = max(row, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
+        for q in prange(j1 - j0):
+            j = max(j0 + _spread(q, j1 - j0, threads), 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests)
             ca, cb = _cell_span(spans, box, j)
             _step_holds_row(m, px, py, px_a, py_a, w_a, w_b, ux, uy, geo, work, step, j, ca, cb, dt, dx, dy, g,
                             curv, curv_force, law, params, dry, limiter, chi, fresh)
@@ -1826,21 +1851,23 @@ def hold_and_update(m_a, px_a, py_a, m, px, py, w_a, w_b, dt, geo, work, box, pa
         # (`_step_face`) the wall flux and a mark (STEP_NEW_*, which the held test below reads); only the pressing
         # cell writes a step face (the resting side's `_cell_still` reads no fluxes, and a resting cell presses
         # only against thicker ones). A loop of its own (`_step_faces_row`).
-        for row in prange(j0, j1):
-            _step_faces_row(m, px, py, geo, work, row, i0, i1, dry, limiter, chi)
+        for q in prange(j1 - j0):
+            _step_faces_row(m, px, py, geo, work, j0 + _spread(q, j1 - j0, threads), i0, i1, dry, limiter, chi)
     if j1 <= j0:
         return 0
     n_rows = j1 - j0
     chunks = max(n_rows // pipe_rows, 1)  # (chunks of pipe_rows >= 4 rows: the boundary rows of two never meet)
-    for k in prange(chunks):
+    for q in prange(chunks):
         # the rows at the bottom of chunk k: S of rows a - 1 and a, H of the y-faces between them
+        k = _spread(q, chunks, threads)
         a = j0 + (k * n_rows) // chunks
         for j in range(max(a - 1, 1), a + 1):
             _still_flags_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, spans, j, law, params, any_rest, dt, dx,
                              dy, g, curv, curv_force, dry, common_paths)
         _held_faces_row(m, px, py, geo, work, box, spans, a - 1, False, True, any_rest, dx, dy, kk, g, law, params,
                         dry, chi)
-    for k in prange(chunks):
+    for q in prange(chunks):
+        k = _spread(q, chunks, threads)
         a = j0 + (k * n_rows) // chunks
         b = j0 + ((k + 1) * n_rows) // chunks
         _pipeline_rows(m_a, px_a, py_a, m, px, py, w_a, w_b, dt, geo, work, box, par, law, params, any_rest, m_out,
@@ -2027,17 +2054,18 @@ def _accept_row(m, px, py, m_new, px_new, py_new, geo, peaks, j, a, b, dry, thre
 
 
 @njit(parallel=True, cache=True, error_model="numpy")
-def _accept(m, px, py, m_new, px_new, py_new, geo, peaks, box, par, time, row_stats, spans):
+def _accept(m, px, py, m_new, px_new, py_new, geo, peaks, box, par, time, row_stats, spans, threads):
     """Copy the accepted state, update the peaks, and reduce the wet extent and kinetic energy per row.
 
     row_stats[0, j] / [1, j]: first / last wet column of row j (or -1); row_stats[2, j]: sum of
     1/2 m |V|^2 over the row (per unit density and cell area). Only the computed cells of `set_spans` (the
-    other cells of the box are dry and stay so in the step)."""
+    other cells of the box are dry and stay so in the step). threads: see `_spread`."""
     j0, j1, i0, i1 = box[0], box[1], box[2], box[3]
     dry = par[P_DRY]
     threshold = par[P_ARRIVE]
-    for row in prange(j0, j1):
-        j = max(row, 0)  # (>= 0 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
+    threads = max(threads, 1)
+    for q in prange(j1 - j0):
+        j = max(j0 + _spread(q, j1 - j0, threads), 0)  # (>= 0 anyway: lets LLVM drop numba's wrap-around tests)
         first = -1
         last = -1
         energy = 0.0
@@ -2245,9 +2273,9 @@ def advance(m, px, py, geo, work, peaks, box, par, ipar, law, params, series, mo
             return time, steps, status, dt
         t_new = t_stop if last else time + dt
         if order == 1:
-            _accept(m, px, py, m1, px1, py1, geo, peaks, box, par, t_new, row_stats, spans)
+            _accept(m, px, py, m1, px1, py1, geo, peaks, box, par, t_new, row_stats, spans, ipar[I_THREADS])
         else:
-            _accept(m, px, py, m2, px2, py2, geo, peaks, box, par, t_new, row_stats, spans)
+            _accept(m, px, py, m2, px2, py2, geo, peaks, box, par, t_new, row_stats, spans, ipar[I_THREADS])
         for e in range(4):
             budget[e] += dt * flow[e] * (dy if e < 2 else dx)
         wet_box(box, row_stats, ipar, ny, nx, energy, spans)

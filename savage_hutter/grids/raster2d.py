@@ -28,6 +28,7 @@ import math
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 
 from .. import friction
@@ -501,6 +502,7 @@ class Raster2D:
             chunk = max(0, min(self.CHUNK_STEPS, remaining))
             self._ensure(k2d.HALO * chunk)
             with self._threads():
+                self.ipar[k2d.I_THREADS] = numba.get_num_threads()
                 time, steps, status, _ = k2d.advance(
                     self.m, self.px, self.py, self.geo, self.work, self.peaks, self.box, self.par, self.ipar,
                     int(self.law.law_id), self.law.params, self.series, self.modes, float(self.time),
