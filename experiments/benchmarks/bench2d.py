@@ -282,7 +282,7 @@ def bench_scaling(quick: bool, c_exe: Path | None) -> dict:
 
     n = 500 if quick else 1000
     steps = 4 if quick else 10
-    repeats = 1 if quick else 2
+    repeats = 1 if quick else 4  # round-robin; the best of 4: two runs of 2 gave 1.37x and 1.72x for the same code
     have = numba.config.NUMBA_NUM_THREADS
     rows = []
     # from rest: the run's first steps, the first of which tests every resting cell as a step in the bed
