@@ -1553,8 +1553,8 @@ def _update_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, a, b, 
     (bent_row, from `_turn_row`). It writes (m, px, py)_out as `_update_cells_row` does and general[i] = 0 for
     these cells, else 1: `_update_cells_row` computes those on its general path, which overwrites the outputs
     (and counts the resting and the bad cells; a common cell is neither). Returns the number of cells a..b-1
-    left to the general path. Two loops, with and without the slope-break momentum (on a plane, and without
-    `slope_break = "keep_speed"`, the loop reads no W_TX / W_TY)."""
+    left to the general path. Two loops, with and without the slope-break momentum: rows without a slope break
+    (a plane), and every row under `slope_break = "map_velocity"`, run the one that reads no W_TX / W_TY."""
     jc = np.uint64(j)
     js = np.uint64(j - 1)
     left = 0
