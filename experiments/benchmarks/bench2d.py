@@ -115,10 +115,17 @@ def build_c_reference(out_dir: Path) -> tuple[Path | None, str]:
     return None, f"compilation failed: {proc.stderr.strip()[:200]}"
 
 
-def run_c(exe: Path, n: int, steps: int, threads: int, repeats: int) -> dict:
+C_KERNELS = {"vector": "C reference, vectorised (bare 1st-order HLL + Coulomb, flat metric)",
+             "scalar": "C reference, scalar (the same sweep with if/else HLL, not vectorised)"}
+
+
+def run_c(exe: Path, n: int, steps: int, threads: int, repeats: int, kernel: str = "vector") -> dict:
+    """Best (wall) of `repeats` runs of the C reference; kernel "vector" (branch-free row loops that gcc vectorises:
+    the reference of must-show 1) or "scalar" (the same sweep with if/else HLL)."""
     best = None
     for _ in range(repeats):
-        out = subprocess.run([str(exe), str(n), str(steps), str(threads)], capture_output=True, text=True, check=True)
+        out = subprocess.run([str(exe), str(n), str(steps), str(threads), kernel], capture_output=True, text=True,
+                             check=True)
         r = json.loads(out.stdout.strip().splitlines()[-1])
         if best is None or r["wall_s"] < best["wall_s"]:
             best = dict(r, cpu_best=min(r["cpu_s"], best["cpu_best"]) if best else r["cpu_s"])
@@ -203,13 +210,15 @@ def bench_throughput(quick: bool, c_exe: Path | None) -> dict:
             print(f"  {label:30s} n={n} order={order} steps={run.steps} wall={fmt_time(wall)} cpu={fmt_time(cpu)} "
                   f"{rows[-1]['rate_wall'] / 1e6:6.1f} M/s (wall) {rows[-1]['rate_cpu'] / 1e6:6.1f} M/s (cpu) "
                   f"wet {100 * wet_end:.1f} %{flowing}", flush=True)
-    c_row = None
+    c_rows = {}
     if c_exe is not None:
         steps = rows[0]["steps"]
-        c_row = run_c(c_exe, n_wet, steps, 1, repeats)
-        c_row["rate_cpu"] = c_row["cells"] * c_row["steps"] / c_row["cpu_best"]
-        print(f"  C reference n={n_wet} steps={steps}: {c_row['updates_per_s'] / 1e6:.1f} M/s (wall) "
-              f"{c_row['rate_cpu'] / 1e6:.1f} M/s (cpu)", flush=True)
+        for kernel in C_KERNELS:
+            c_row = run_c(c_exe, n_wet, steps, 1, repeats, kernel)
+            c_row["rate_cpu"] = c_row["cells"] * c_row["steps"] / c_row["cpu_best"]
+            c_rows[kernel] = c_row
+            print(f"  C reference ({kernel}) n={n_wet} steps={steps}: {c_row['updates_per_s'] / 1e6:.1f} M/s (wall) "
+                  f"{c_row['rate_cpu'] / 1e6:.1f} M/s (cpu)", flush=True)
     mem_run = plane_scene(n_wet, 2)
     mem = memory_per_cell(mem_run)
     rss0 = rss_bytes()
@@ -221,11 +230,12 @@ def bench_throughput(quick: bool, c_exe: Path | None) -> dict:
     out = output_cost(n_wet, 3 if quick else 5)
     print(f"  memory {mem['bytes_per_cell']:.0f} B/cell (arrays), RSS growth {mem['rss_per_cell']:.0f} B/cell; "
           f"output {fmt_time(out['frame_s'])} per frame vs {fmt_time(out['step_s'])} per step", flush=True)
-    return {"rows": rows, "c": c_row, "memory": mem, "output": out, "n_wet": n_wet}
+    return {"rows": rows, "c": c_rows, "memory": mem, "output": out, "n_wet": n_wet}
 
 
 def markdown_throughput(res: dict, info: str, c_info: str, quick: bool) -> str:
-    rows, c = res["rows"], res["c"]
+    rows, c_rows = res["rows"], res["c"] or {}
+    c = c_rows.get("vector")
     lines = ["## 2D cell-update throughput, memory and output cost" + (" (QUICK run)" if quick else ""), "", info, "",
              "Full 2D step of `Raster2D.advance(1e9, steps)` (ghosts, HLL fluxes with the terrain metric and tensor "
              "pressure, locked faces, stage updates with gravity and implicit Coulomb friction, film-speed bound, "
@@ -246,20 +256,25 @@ def markdown_throughput(res: dict, info: str, c_info: str, quick: bool) -> str:
                      f"{100 * r['box_fraction_end']:.1f} | {fmt_time(r['wall_s'])} | {r['rate_wall'] / 1e6:.1f} | "
                      f"{r['rate_cpu'] / 1e6:.1f} | {flowing} |")
     wet1, wet2 = rows[0], rows[1]
-    if c is not None:
-        lines.append(f"| C reference (bare 1st-order HLL + Coulomb, flat metric) | {res['n_wet']}x{res['n_wet']} | 1 | "
-                     f"{c['steps']} | 100 | - | {fmt_time(c['wall_s'])} | {c['updates_per_s'] / 1e6:.1f} | "
-                     f"{c['rate_cpu'] / 1e6:.1f} | - |")
+    for kernel, r in c_rows.items():
+        lines.append(f"| {C_KERNELS[kernel]} | {res['n_wet']}x{res['n_wet']} | 1 | "
+                     f"{r['steps']} | 100 | - | {fmt_time(r['wall_s'])} | {r['updates_per_s'] / 1e6:.1f} | "
+                     f"{r['rate_cpu'] / 1e6:.1f} | - |")
     lines += ["", "Ratios (same run):", ""]
     if c is not None:
-        lines.append(f"- project first order / C reference: {wet1['rate_cpu'] / c['rate_cpu']:.2f} (cpu), "
+        lines.append(f"- project first order / C reference (vectorised): {wet1['rate_cpu'] / c['rate_cpu']:.2f} (cpu), "
                      f"{wet1['rate_wall'] / c['updates_per_s']:.2f} (wall); target >= 0.5. C compiled with {c_info}.")
+        if "scalar" in c_rows:
+            s_ = c_rows["scalar"]
+            lines.append(f"- against the scalar C sweep (the same model, if/else HLL, not vectorised): "
+                         f"{wet1['rate_cpu'] / s_['rate_cpu']:.2f} (cpu); the vectorised sweep is "
+                         f"{c['rate_cpu'] / s_['rate_cpu']:.1f}x the scalar one.")
     else:
         lines.append(f"- C reference skipped: {c_info}.")
     lines.append(f"- project first order, absolute: {wet1['rate_cpu'] / 1e6:.1f} M cell-updates/s per core (cpu), "
                  f"{wet1['rate_wall'] / 1e6:.1f} (wall); target >= 50.")
     if "flow_rate_cpu" in wet1:
-        ratio = f", {wet1['flow_rate_cpu'] / c['rate_cpu']:.2f} of the C reference" if c is not None else ""
+        ratio = f", {wet1['flow_rate_cpu'] / c['rate_cpu']:.2f} of the vectorised C reference" if c is not None else ""
         lines.append(f"- flowing steps alone, first order: {wet1['flow_rate_cpu'] / 1e6:.1f} M cell-updates/s per core "
                      f"(cpu){ratio}; second order {wet2['flow_rate_cpu'] / 1e6:.1f}.")
     lines.append(f"- second order / first order: {wet2['rate_cpu'] / wet1['rate_cpu']:.2f} (cpu), "
@@ -303,11 +318,12 @@ def bench_scaling(quick: bool, c_exe: Path | None) -> dict:
                 print(f"  order {order} {label} threads {threads}: {fmt_time(wall)} {n * n * steps / wall / 1e6:.1f} "
                       f"M/s speed-up {best[1] / wall:.2f}", flush=True)
     if c_exe is not None:
-        best = {t: run_c(c_exe, n, steps, t, repeats) for t in (1, 2)}
-        for t, r in best.items():
-            rows.append({"what": "C reference", "threads": t, "wall_s": r["wall_s"], "rate": r["updates_per_s"],
-                         "speedup": best[1]["wall_s"] / r["wall_s"]})
-            print(f"  C threads {t}: {r['updates_per_s'] / 1e6:.1f} M/s", flush=True)
+        for kernel in C_KERNELS:
+            best = {t: run_c(c_exe, n, steps, t, repeats, kernel) for t in (1, 2)}
+            for t, r in best.items():
+                rows.append({"what": f"C reference, {kernel}", "threads": t, "wall_s": r["wall_s"],
+                             "rate": r["updates_per_s"], "speedup": best[1]["wall_s"] / r["wall_s"]})
+                print(f"  C {kernel} threads {t}: {r['updates_per_s'] / 1e6:.1f} M/s", flush=True)
     return {"n": n, "steps": steps, "rows": rows, "numba_threads": have}
 
 

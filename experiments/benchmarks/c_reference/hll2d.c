@@ -16,7 +16,11 @@
  * previous step (max taken from a row buffer), CFL 0.45. No locked faces, no terrain metric, no boundary
  * options, no film-velocity desingularisation beyond a dry cut-off: what a minimal code would do.
  *
- *     hll2d N STEPS THREADS      -> one line of JSON: cells, steps, wall_s, cpu_s, updates_per_s, mass
+ * Two kernels of the same sweep: "scalar" (if/else HLL, which gcc 12 does not vectorise: the issue's plain
+ * `gcc -O3` row) and "vector" (below: branch-free row kernels, the issue's tuned -ffast-math fused sweep).
+ *
+ *     hll2d N STEPS THREADS [vector|scalar]   -> one line of JSON: cells, steps, threads, kernel, wall_s, cpu_s,
+ *                                                updates_per_s, mass
  */
 #include <math.h>
 #include <stdio.h>
@@ -108,6 +112,93 @@ static double sweep(int n, int ja, int jb, const double *h, const double *hu, co
     return smax;
 }
 
+/* The vectorised kernel ("vector", the default): the same model and the same sweep, written so that gcc
+ * vectorises every row loop (-fopt-info-vec: each loop "vectorized using 64 byte vectors" with AVX-512).
+ * Row kernels take restrict-qualified row pointers (with the scalar sweep's nine arrays gcc gives up on the runtime
+ * alias checks), the HLL flux is branch-free (the wet/dry speeds by selects; F = (s+ F_l - s- F_r +
+ * s- s+ (U_r - U_l)) / (s+ - s-) with s- = min(s_l, 0), s+ = max(s_r, 0), which is the upwind flux when both
+ * speeds have one sign and 0 between two dry cells), and the velocities q / max(h, 1e-8) behind a select.
+ * The same arithmetic up to rounding: the mass after a run agrees with the scalar kernel's to 12 digits. */
+static inline double velf(double h, double q) { return h > 1e-8 ? q / fmax(h, 1e-8) : 0.0; }
+
+/* HLL faces between cells a[i] and b[i] (normal momentum qn, transverse qt) for i in [lo, hi) */
+static void faces_row(int lo, int hi, const double *restrict ha, const double *restrict qna,
+                      const double *restrict qta, const double *restrict hb, const double *restrict qnb,
+                      const double *restrict qtb, double k, double *restrict fm, double *restrict fn,
+                      double *restrict ft, double *restrict sp) {
+    for (int i = lo; i < hi; i++) {
+        double hl = ha[i], hr = hb[i];
+        double ul = velf(hl, qna[i]), vl = velf(hl, qta[i]), ur = velf(hr, qnb[i]), vr = velf(hr, qtb[i]);
+        double al = sqrt(k * hl), ar = sqrt(k * hr);
+        int wl = hl > 0.0, wr = hr > 0.0;
+        double sl = wl ? (wr ? fmin(ul - al, ur - ar) : ul - al) : ur - 2.0 * ar;
+        double sr = wr ? (wl ? fmax(ul + al, ur + ar) : ur + ar) : ul + 2.0 * al;
+        double ql = hl * ul, qr = hr * ur;
+        double fl = ql * ul + 0.5 * k * hl * hl, fr = qr * ur + 0.5 * k * hr * hr;
+        sp[i] = fmax(fabs(sl), fabs(sr));
+        double sm = fmin(sl, 0.0), sx = fmax(sr, 0.0);
+        double inv = 1.0 / fmax(sx - sm, 1e-300);
+        double m = (sx * ql - sm * qr + sm * sx * (hr - hl)) * inv;
+        fm[i] = m;
+        fn[i] = (sx * fl - sm * fr + sm * sx * (qr - ql)) * inv;
+        ft[i] = m >= 0.0 ? m * vl : m * vr;
+    }
+}
+
+static double rowmax_of(int lo, int hi, const double *restrict sp) {
+    double m = 0.0;
+    for (int i = lo; i < hi; i++) m = fmax(m, sp[i]);
+    return m;
+}
+
+static void update_row(int n, const double *restrict h, const double *restrict hu, const double *restrict hv,
+                       double *restrict h2, double *restrict hu2, double *restrict hv2,
+                       const double *restrict xm, const double *restrict xn, const double *restrict xt,
+                       const double *restrict sm_, const double *restrict sn, const double *restrict st,
+                       const double *restrict nm, const double *restrict nn, const double *restrict nt,
+                       double r, double dt, double gs, double mu) {
+    for (int i = 1; i <= n; i++) {
+        double hn = fmax(h[i] - r * (xm[i] - xm[i - 1]) - r * (nm[i] - sm_[i]), 0.0);
+        double qx = hu[i] - r * (xn[i] - xn[i - 1]) - r * (nt[i] - st[i]) + dt * gs * h[i];
+        double qy = hv[i] - r * (xt[i] - xt[i - 1]) - r * (nn[i] - sn[i]);
+        double q = sqrt(qx * qx + qy * qy);
+        double s = q - dt * mu * hn;
+        double ratio = (q > 0.0 && s > 0.0 && hn > 1e-8) ? s / fmax(q, 1e-300) : 0.0;
+        h2[i] = hn;
+        hu2[i] = qx * ratio;
+        hv2[i] = qy * ratio;
+    }
+}
+
+static double sweep_vec(int n, int ja, int jb, const double *h, const double *hu, const double *hv,
+                        double *h2, double *hu2, double *hv2, double dt, double dx, double gs, double k, double mu,
+                        double *xm, double *xn, double *xt, double *ym, double *yn, double *yt, double *rowmax) {
+    const int w = n + 2;
+    double *ys_m = ym, *ys_n = yn, *ys_t = yt, *yn_m = ym + w, *yn_n = yn + w, *yn_t = yt + w;
+    double r = dt / dx, smax = 0.0;
+    {
+        const int a = (ja - 1) * w, b = ja * w;
+        faces_row(1, n + 1, h + a, hv + a, hu + a, h + b, hv + b, hu + b, k, ys_m, ys_n, ys_t, rowmax);
+        smax = fmax(smax, rowmax_of(1, n + 1, rowmax));
+    }
+    for (int j = ja; j < jb; j++) {
+        const int row = j * w;
+        faces_row(0, n + 1, h + row, hu + row, hv + row, h + row + 1, hu + row + 1, hv + row + 1, k, xm, xn, xt,
+                  rowmax);
+        smax = fmax(smax, rowmax_of(0, n + 1, rowmax));
+        faces_row(1, n + 1, h + row, hv + row, hu + row, h + row + w, hv + row + w, hu + row + w, k, yn_m, yn_n,
+                  yn_t, rowmax);
+        smax = fmax(smax, rowmax_of(1, n + 1, rowmax));
+        update_row(n, h + row, hu + row, hv + row, h2 + row, hu2 + row, hv2 + row, xm, xn, xt, ys_m, ys_n, ys_t,
+                   yn_m, yn_n, yn_t, r, dt, gs, mu);
+        double *t;
+        t = ys_m; ys_m = yn_m; yn_m = t;
+        t = ys_n; ys_n = yn_n; yn_n = t;
+        t = ys_t; ys_t = yn_t; yn_t = t;
+    }
+    return smax;
+}
+
 static void ghosts(int n, double *a) {
     const int w = n + 2;
     for (int j = 1; j <= n; j++) { a[j * w] = a[j * w + 1]; a[j * w + n + 1] = a[j * w + n]; }
@@ -121,6 +212,11 @@ int main(int argc, char **argv) {
     int n = argc > 1 ? atoi(argv[1]) : 1000;
     int steps = argc > 2 ? atoi(argv[2]) : 20;
     int threads = argc > 3 ? atoi(argv[3]) : 1;
+    if (argc > 4 && strcmp(argv[4], "vector") != 0 && strcmp(argv[4], "scalar") != 0) {
+        fprintf(stderr, "hll2d: kernel %s: expected vector or scalar\n", argv[4]);
+        return 2;
+    }
+    const int vector = !(argc > 4 && strcmp(argv[4], "scalar") == 0);
 #ifdef _OPENMP
     omp_set_num_threads(threads);
 #else
@@ -163,7 +259,7 @@ int main(int argc, char **argv) {
             double *b = buf + (size_t)t * 10 * w;
             double *xm = b, *xn = b + w, *xt = b + 2 * w, *rowmax = b + 3 * w;
             double *ym = b + 4 * w, *yn = b + 6 * w, *yt = b + 8 * w;
-            double m = sweep(n, ja, jb, h, hu, hv, h2, hu2, hv2, dt, dx, gs, k, mu, xm, xn, xt, ym, yn, yt, rowmax);
+            double m = (vector ? sweep_vec : sweep)(n, ja, jb, h, hu, hv, h2, hu2, hv2, dt, dx, gs, k, mu, xm, xn, xt, ym, yn, yt, rowmax);
             smax = fmax(smax, m);
         }
         speed = smax;
@@ -177,8 +273,8 @@ int main(int argc, char **argv) {
     double mass = 0.0;
     for (int j = 1; j <= n; j++)
         for (int i = 1; i <= n; i++) mass += h[j * w + i];
-    printf("{\"cells\": %ld, \"steps\": %d, \"threads\": %d, \"wall_s\": %.6f, \"cpu_s\": %.6f, "
-           "\"updates_per_s\": %.6e, \"mass\": %.12e}\n", (long)n * n, steps, threads, t_wall, t_cpu,
+    printf("{\"cells\": %ld, \"steps\": %d, \"threads\": %d, \"kernel\": \"%s\", \"wall_s\": %.6f, \"cpu_s\": %.6f, "
+           "\"updates_per_s\": %.6e, \"mass\": %.12e}\n", (long)n * n, steps, threads, vector ? "vector" : "scalar", t_wall, t_cpu,
            (double)n * n * steps / t_wall, mass);
     return 0;
 }
