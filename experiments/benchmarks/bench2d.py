@@ -4,9 +4,10 @@ Sections (each rewritten in BENCHMARKS.md by run.py):
 - throughput_2d: cell-updates/s of the full 2D step (core.raster2d.advance: ghosts, fluxes, locks, stage
   updates, friction, peaks, wet box), one thread, order 1 and 2, on a wet and a mostly dry domain, next to
   the C reference kernel (experiments/benchmarks/c_reference/hll2d.c, the bare first-order HLL + Coulomb
-  update, gcc -O3 -ffast-math -march=native, skipped without a C compiler) run in the same benchmark;
-  memory per cell; output cost.
-- scaling_2d: 1 and 2 threads at 1000 x 1000.
+  update, gcc -O3 -ffast-math -march=native, skipped without a C compiler; its vectorised sweep is the reference,
+  its scalar sweep is shown beside it) and the same bare model in numba (numba_reference.py), run in the same
+  benchmark; memory per cell; output cost.
+- scaling_2d: 1 and 2 threads at 1000 x 1000, the project and both references.
 - startup_2d: a fresh process to the first 2D step, cold (numba cache cleared) and warm.
 - pyclaw_2d: PyClaw classic (clawpack, Fortran) second order on a 2D shallow-water dam break of the same size
   as the project's second-order run (skipped when clawpack is not installed: `pip install .[pyclaw]`).
@@ -134,6 +135,16 @@ def run_c(exe: Path, n: int, steps: int, threads: int, repeats: int, kernel: str
     return best
 
 
+def run_numba_reference(n: int, steps: int, threads: int, repeats: int) -> dict:
+    """Best (wall) of `repeats` runs of numba_reference.py's bare kernel (compiled or loaded from its cache first)."""
+    import numba_reference
+
+    numba_reference.warm_up()
+    runs = [numba_reference.run(n, steps, threads) for _ in range(repeats)]
+    best = min(runs, key=lambda r: r["wall_s"])
+    return dict(best, rate_cpu=n * n * steps / min(r["cpu_s"] for r in runs))
+
+
 # ---------------------------------------------------------------------------------------------
 def memory_per_cell(run: Raster2D) -> dict:
     arrays = {name: value for name, value in vars(run).items() if isinstance(value, np.ndarray)}
@@ -219,6 +230,9 @@ def bench_throughput(quick: bool, c_exe: Path | None) -> dict:
             c_rows[kernel] = c_row
             print(f"  C reference ({kernel}) n={n_wet} steps={steps}: {c_row['updates_per_s'] / 1e6:.1f} M/s (wall) "
                   f"{c_row['rate_cpu'] / 1e6:.1f} M/s (cpu)", flush=True)
+    numba_row = run_numba_reference(n_wet, rows[0]["steps"], 1, repeats)
+    print(f"  numba reference n={n_wet}: {numba_row['updates_per_s'] / 1e6:.1f} M/s (wall) "
+          f"{numba_row['rate_cpu'] / 1e6:.1f} M/s (cpu)", flush=True)
     mem_run = plane_scene(n_wet, 2)
     mem = memory_per_cell(mem_run)
     rss0 = rss_bytes()
@@ -230,7 +244,7 @@ def bench_throughput(quick: bool, c_exe: Path | None) -> dict:
     out = output_cost(n_wet, 3 if quick else 5)
     print(f"  memory {mem['bytes_per_cell']:.0f} B/cell (arrays), RSS growth {mem['rss_per_cell']:.0f} B/cell; "
           f"output {fmt_time(out['frame_s'])} per frame vs {fmt_time(out['step_s'])} per step", flush=True)
-    return {"rows": rows, "c": c_rows, "memory": mem, "output": out, "n_wet": n_wet}
+    return {"rows": rows, "c": c_rows, "numba": numba_row, "memory": mem, "output": out, "n_wet": n_wet}
 
 
 def markdown_throughput(res: dict, info: str, c_info: str, quick: bool) -> str:
@@ -260,7 +274,16 @@ def markdown_throughput(res: dict, info: str, c_info: str, quick: bool) -> str:
         lines.append(f"| {C_KERNELS[kernel]} | {res['n_wet']}x{res['n_wet']} | 1 | "
                      f"{r['steps']} | 100 | - | {fmt_time(r['wall_s'])} | {r['updates_per_s'] / 1e6:.1f} | "
                      f"{r['rate_cpu'] / 1e6:.1f} | - |")
+    nb = res.get("numba")
+    if nb is not None:
+        lines.append(f"| numba reference (the same bare model, `numba_reference.py`) | {res['n_wet']}x{res['n_wet']} | 1 | "
+                     f"{nb['steps']} | 100 | - | {fmt_time(nb['wall_s'])} | {nb['updates_per_s'] / 1e6:.1f} | "
+                     f"{nb['rate_cpu'] / 1e6:.1f} | - |")
     lines += ["", "Ratios (same run):", ""]
+    if nb is not None:
+        lines.append(f"- project first order / the bare model in numba: {wet1['rate_cpu'] / nb['rate_cpu']:.2f} (cpu): "
+                     "what the full step's physics and bookkeeping cost against the bare HLL + Coulomb sweep in the "
+                     "same compiler.")
     if c is not None:
         lines.append(f"- project first order / C reference (vectorised): {wet1['rate_cpu'] / c['rate_cpu']:.2f} (cpu), "
                      f"{wet1['rate_wall'] / c['updates_per_s']:.2f} (wall); target >= 0.5. C compiled with {c_info}.")
@@ -324,6 +347,11 @@ def bench_scaling(quick: bool, c_exe: Path | None) -> dict:
                 rows.append({"what": f"C reference, {kernel}", "threads": t, "wall_s": r["wall_s"],
                              "rate": r["updates_per_s"], "speedup": best[1]["wall_s"] / r["wall_s"]})
                 print(f"  C {kernel} threads {t}: {r['updates_per_s'] / 1e6:.1f} M/s", flush=True)
+    best = {t: run_numba_reference(n, steps, t, repeats) for t in (1, 2) if t <= have}
+    for t, r in best.items():
+        rows.append({"what": "numba reference (bare model)", "threads": t, "wall_s": r["wall_s"],
+                     "rate": r["updates_per_s"], "speedup": best[1]["wall_s"] / r["wall_s"]})
+        print(f"  numba reference threads {t}: {r['updates_per_s'] / 1e6:.1f} M/s", flush=True)
     return {"n": n, "steps": steps, "rows": rows, "numba_threads": have}
 
 

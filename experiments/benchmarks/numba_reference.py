@@ -138,7 +138,16 @@ def initial_state(n: int):
 
 
 def run(n: int, steps: int, threads: int = 1) -> dict:
+    """`steps` steps of the n x n wet case on `threads` numba threads (restored afterwards); rates count n^2 cells."""
+    before = numba.get_num_threads()
     numba.set_num_threads(threads)
+    try:
+        return _run(n, steps, threads)
+    finally:
+        numba.set_num_threads(before)
+
+
+def _run(n: int, steps: int, threads: int) -> dict:
     theta, delta = math.radians(30.0), math.radians(20.0)
     gs, k, mu = G * math.sin(theta), G * math.cos(theta), math.tan(delta) * G * math.cos(theta)
     h, hu, hv = initial_state(n)

@@ -532,6 +532,27 @@ def _flux_row(ml, ul, tl, mr, ur, tr, m1, m2, o1, o2, kf, pf, fm_out, fn_out, ft
         speed[i] = sp
 
 
+@njit(inline="always", cache=True, error_model="numpy")
+def _row_max(values, a, b):
+    """The largest of 0 and values[a..b-1], NaN ignored, bit for bit what the sequential `v = max(v, values[k])` from
+    v = 0 gives (max(v, x) keeps v unless x > v; the values are >= +0 wave speeds, whose largest is one value
+    whichever order finds it), with four independent maxima: the sequential one waits for each compare (0.46 ns
+    a value on a row in cache, a pass of the face speeds of a row costing some 2 ns a face)."""
+    m0 = 0.0
+    m1 = 0.0
+    m2 = 0.0
+    m3 = 0.0
+    a4 = a + ((b - a) // 4) * 4 if b > a else a
+    for k in range(a, a4, 4):
+        m0 = max(m0, values[k])
+        m1 = max(m1, values[k + 1])
+        m2 = max(m2, values[k + 2])
+        m3 = max(m3, values[k + 3])
+    for k in range(a4, b):
+        m0 = max(m0, values[k])
+    return max(max(m0, m1), max(m2, m3))
+
+
 @njit(**KERNEL)
 def _film_row(m, p, q, up, uq, a, b, dry):
     """up[i], uq[i] = film velocities of (m, p)[i], (m, q)[i] for i in a..b-1 (`film_velocity` with selects:
@@ -829,10 +850,7 @@ def compute_fluxes(m, px, py, geo, work, box, par, ipar, law, params, speed_rows
                                      fb + 1 if fb > fa else fa, limiter, dry, em, eu, et, wm, wu, wt)
                     _flux_row(em, eu, et, wm, wu, wt, mj, mj, oj, oj, fxk[j, cols], fxp[j, cols], fxm[j, cols],
                               fxn[j, cols], fxt[j, cols], speed, fa, fb, 1, chi)
-                smax = 0.0
-                for k in range(fa, fb):
-                    smax = max(smax, speed[k])
-                speed_rows[0, j] = smax
+                speed_rows[0, j] = _row_max(speed, fa, fb)
 
             # y-faces between rows j and j+1: the columns of the cells of both rows
             ya, yb = _hull(ca1, cb1, ca2, cb2, ca2, cb2)
@@ -853,10 +871,7 @@ def compute_fluxes(m, px, py, geo, work, box, par, ipar, law, params, speed_rows
                     bm[k] = nm[k]
                     bu[k] = nu[k]
                     bt[k] = nt[k]
-            smax = 0.0
-            for k in range(ya - o, yb - o):
-                smax = max(smax, speed[k])
-            speed_rows[1, j + 1] = smax
+            speed_rows[1, j + 1] = _row_max(speed, ya - o, yb - o)
     sx_max = 0.0
     sy_max = 0.0
     for j in range(j0 - 1, j1 + 1):
@@ -1313,19 +1328,28 @@ def _still_cells_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, j, a, b, ca, cb
     still = work[W_STILL]
     lx = work[W_LX]
     ly = work[W_LY]
-    for col in range(a, b):
-        i = max(col, 1)
-        inside = i >= ca and i < cb
-        if skip_inside and inside:
-            continue
-        step_w = step_e = step_s = step_n = False
-        if any_rest and inside:
-            step_w = lx[j, i - 1] == STEP_NEW_RIGHT
-            step_e = lx[j, i] == STEP_NEW_LEFT
-            step_s = ly[j - 1, i] == STEP_NEW_RIGHT
-            step_n = ly[j, i] == STEP_NEW_LEFT
-        still[j, i] = _cell_still(m, px, py, px_a, py_a, w_a, w_b, work[W_UX], work[W_UY], geo, work, j, i, inside,
-                                  dt, dx, dy, g, curv, curv_force, law, params, dry, step_w, step_e, step_s, step_n)
+    skip = skip_inside and cb > ca
+    for part in range(2):
+        # with skip_inside, only the cells before and after the computed ones (a loop over the whole row that
+        # skipped the inside cells cost 1.3 ns a cell of the row, most of what `_still_row` costs)
+        if skip:
+            lo, hi = (a, min(ca, b)) if part == 0 else (max(cb, a), b)
+        else:
+            lo, hi = (a, b) if part == 0 else (b, b)
+        for col in range(lo, hi):
+            i = max(col, 1)
+            inside = i >= ca and i < cb
+            if skip_inside and inside:
+                continue
+            step_w = step_e = step_s = step_n = False
+            if any_rest and inside:
+                step_w = lx[j, i - 1] == STEP_NEW_RIGHT
+                step_e = lx[j, i] == STEP_NEW_LEFT
+                step_s = ly[j - 1, i] == STEP_NEW_RIGHT
+                step_n = ly[j, i] == STEP_NEW_LEFT
+            still[j, i] = _cell_still(m, px, py, px_a, py_a, w_a, w_b, work[W_UX], work[W_UY], geo, work, j, i,
+                                      inside, dt, dx, dy, g, curv, curv_force, law, params, dry, step_w, step_e, step_s,
+                                      step_n)
 
 
 @njit(**NO_NRT)
