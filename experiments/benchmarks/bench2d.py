@@ -286,7 +286,10 @@ def markdown_throughput(res: dict, info: str, c_info: str, quick: bool) -> str:
                      "same compiler.")
     if c is not None:
         lines.append(f"- project first order / C reference (vectorised): {wet1['rate_cpu'] / c['rate_cpu']:.2f} (cpu), "
-                     f"{wet1['rate_wall'] / c['updates_per_s']:.2f} (wall); target >= 0.5. C compiled with {c_info}.")
+                     f"{wet1['rate_wall'] / c['updates_per_s']:.2f} (wall); target >= 0.5. C compiled with {c_info}. "
+                     "The references time their steps after one untimed step (the first write to fresh memory "
+                     "costs this VM page faults that varied 2.6x between runs), as the project's `flowing` rates: "
+                     "the like-for-like ratio is the flowing one below.")
         if "scalar" in c_rows:
             s_ = c_rows["scalar"]
             lines.append(f"- against the scalar C sweep (the same model, if/else HLL, not vectorised): "
@@ -363,7 +366,9 @@ def markdown_scaling(res: dict, info: str, quick: bool) -> str:
              "the first steps of the run, whose first step tests every resting cell as a step in the bed "
              "(`core/raster2d._step_holds`, several times a later step); 'flowing': the same number of steps "
              "after one untimed step, what the steps of a long run cost; the repeats go "
-             "round-robin over the thread counts. The C reference splits the rows between OpenMP threads. "
+             "round-robin over the thread counts. The C reference splits the rows between OpenMP threads, the numba "
+             "reference (the same bare model, `numba_reference.py`) between numba threads; both time their steps "
+             "after one untimed step, like the project's 'flowing' rows. "
              "The machine's 2 cores are shared with other engineers' processes, which caps any 2-thread speed-up "
              "(see the load average).", "",
              "| code | threads | wall time | M cell-updates/s | speed-up |", "|---|---:|---:|---:|---:|"]

@@ -13,6 +13,7 @@ no film-speed bound, no peaks, no wet box: what separates the project's full ste
 bare model on the same machine.
 
     python experiments/benchmarks/numba_reference.py N STEPS [THREADS]   -> one line of JSON, as hll2d.c prints
+                                                                          (STEPS timed steps after one untimed one)
 """
 
 from __future__ import annotations
@@ -155,8 +156,10 @@ def _run(n: int, steps: int, threads: int) -> dict:
     bufs = np.zeros((threads, 10, n + 2))
     speed = 2.0 * math.sqrt(k * h.max())
     dx = 1.0
-    wall0, cpu0 = time.perf_counter(), time.process_time()
-    for _ in range(steps):
+    wall0 = cpu0 = 0.0
+    for s in range(-1, steps):  # one untimed step first, as hll2d.c (the first touch of the output planes)
+        if s == 0:
+            wall0, cpu0 = time.perf_counter(), time.process_time()
         for a in (h, hu, hv):
             _ghosts(a)
         dt = 0.45 * dx / (2.0 * speed)

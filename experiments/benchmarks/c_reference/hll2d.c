@@ -21,11 +21,13 @@
  *
  *     hll2d N STEPS THREADS [vector|scalar]   -> one line of JSON: cells, steps, threads, kernel, wall_s, cpu_s,
  *                                                updates_per_s, mass
+ * (STEPS timed steps after one untimed step; mass after all STEPS + 1)
  */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/mman.h>
 #include <time.h>
 #ifdef _OPENMP
 #include <omp.h>
@@ -206,6 +208,20 @@ static void ghosts(int n, double *a) {
     memcpy(a + (n + 1) * w, a + n * w, sizeof(double) * w);
 }
 
+/* a zeroed plane as numpy allocates a large one (the project's planes are numpy arrays): untouched zero pages with
+ * transparent huge pages advised, so that the first write to a plane faults once per 2 MB, not once per 4 kB (on
+ * this VM a 4 kB fault costs about 2 ms per MB: at 1000 x 1000 the output planes' first touch took as long as the
+ * 10 timed steps of the two-thread run) */
+static double *plane(size_t cells) {
+    size_t bytes = cells * sizeof(double);
+    void *p = mmap(NULL, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (p == MAP_FAILED) { perror("hll2d: mmap"); exit(1); }
+#ifdef MADV_HUGEPAGE
+    madvise(p, bytes, MADV_HUGEPAGE);
+#endif
+    return p;
+}
+
 static double now(clockid_t id) { struct timespec t; clock_gettime(id, &t); return t.tv_sec + 1e-9 * t.tv_nsec; }
 
 int main(int argc, char **argv) {
@@ -226,8 +242,8 @@ int main(int argc, char **argv) {
     const double dx = 1.0, theta = 30.0 * M_PI / 180.0, delta = 20.0 * M_PI / 180.0;
     const double gs = G * sin(theta), k = G * cos(theta), mu = tan(delta) * G * cos(theta);
     size_t cells = (size_t)w * w;
-    double *h = calloc(cells, 8), *hu = calloc(cells, 8), *hv = calloc(cells, 8);
-    double *h2 = calloc(cells, 8), *hu2 = calloc(cells, 8), *hv2 = calloc(cells, 8);
+    double *h = plane(cells), *hu = plane(cells), *hv = plane(cells);
+    double *h2 = plane(cells), *hu2 = plane(cells), *hv2 = plane(cells);
     /* the project benchmark's wet case: a 1 m layer with a 0.5 m Gaussian hump in the middle */
     for (int j = 1; j <= n; j++)
         for (int i = 1; i <= n; i++) {
@@ -240,8 +256,12 @@ int main(int argc, char **argv) {
     }
     int nt = threads;
     double *buf = calloc((size_t)nt * 10 * w, 8);
-    double t_wall = now(CLOCK_MONOTONIC), t_cpu = now(CLOCK_PROCESS_CPUTIME_ID);
-    for (int s = 0; s < steps; s++) {
+    /* one untimed step first, which writes every plane once (the first touch of fresh memory is a cost of the VM's
+     * page faults, not of the kernel: it varied 2.6x between runs), then `steps` timed steps; the project's rows to
+     * compare with are its "flowing" rates, timed the same way */
+    double t_wall = 0.0, t_cpu = 0.0;
+    for (int s = -1; s < steps; s++) {
+        if (s == 0) { t_wall = now(CLOCK_MONOTONIC); t_cpu = now(CLOCK_PROCESS_CPUTIME_ID); }
         ghosts(n, h); ghosts(n, hu); ghosts(n, hv);
         double dt = 0.45 * dx / (2.0 * speed);
         double smax = 0.0;
