@@ -1,20 +1,25 @@
 """Where a 2D step's time goes: the cost of each pass of core/raster2d.advance, per cell, on the benchmark plane.
 
     python3 experiments/benchmarks/passes_2d.py [N [ORDER [THREADS]]]      (default 600 1 1)
+    python3 experiments/benchmarks/passes_2d.py avakot [T [THREADS]]        (default 65 1: real terrain)
 
 A development tool for issue 8 (not part of run.py; it calls the kernels' private row functions). On the state of
-bench2d.plane_scene(N, ORDER) after 3 steps it times, median of 11:
+bench2d.plane_scene(N, ORDER) after 3 steps, or of the avaKot scenario at t = T, it times, median of 11 (rates per
+computed cell, the cells of the wet box's row spans):
 
 1. the passes of one stage as `advance` calls them: fill_ghosts, compute_fluxes, hold_and_update (its passes S, H,
    T and U row by row), _boundary_outflow, _accept, wet_box;
 2. the passes S (still flags), H (held test) and U (update) of hold_and_update as separate sweeps over the rows,
    each twice: over every row of the box (the planes come from memory or the outer caches), and over one row
    repeated (the same count of row calls, every plane row in L1): the difference is what the pass waits for
-   memory, the second number what its instructions cost.
+   memory, the second number what its instructions cost (one thread, without resting material only).
 
 Session 14 (AMD EPYC, Zen 5, one thread, 600 x 600, order 1): compute_fluxes 8.6, hold_and_update 12.5, _accept
 3.7 ns a cell (40 M cell-updates/s for the stage); S 4.7 / 1.9, H 1.4, U 7.0 / 3.3 ns a cell (all rows / one
 row): about half of the step is spent waiting for the some 75 plane rows (600 bytes) a cell-update moves.
+avaKot at t = 65 s (one thread, 34578 computed cells, resting material): compute_fluxes 21, hold_and_update 90,
+_accept 4 ns a cell: on real terrain hold_and_update's general per-cell code and its passes for resting material
+dominate.
 """
 from __future__ import annotations
 
@@ -68,11 +73,29 @@ def _median_time(f, repeats=11) -> float:
     return float(np.median(times))
 
 
-def main(n: int, order: int, threads: int) -> None:
-    numba.set_num_threads(threads)
+def plane_run(n: int, order: int, threads: int):
+    """bench2d's plane scene after 3 steps."""
     run = bench2d.plane_scene(n, order, threads=threads)
     run.advance(1e9, 3)
+    return run, f"plane {n} x {n}, order {order}"
+
+
+def avakot_run(t: float, threads: int):
+    """The shipped avaKot scenario (real terrain, order 2) advanced to t seconds."""
+    from savage_hutter.config import load_config
+    from savage_hutter.runner import build_scene
+
+    root = Path(__file__).resolve().parents[2]
+    run = build_scene(load_config(root / "experiments" / "scenarios" / "avakot" / "config.toml"))
+    numba.set_num_threads(threads)
+    run.advance(t)
+    return run, f"avaKot at t = {run.time:.1f} s"
+
+
+def main(run, label: str, threads: int) -> None:
+    numba.set_num_threads(threads)
     run.ipar[k.I_THREADS] = threads
+    order = int(run.ipar[k.I_ORDER])
     m, px, py, geo, work, box, par = run.m, run.px, run.py, run.geo, run.work, run.box, run.par
     law, params = int(run.law.law_id), run.law.params
     ny, nx = m.shape
@@ -89,8 +112,9 @@ def main(n: int, order: int, threads: int) -> None:
     dt = par[k.P_CFL] / (smx / par[k.P_DX] + smy / par[k.P_DY])
     flow = np.zeros(4)
     state = (m.copy(), px.copy(), py.copy(), run.peaks.copy(), run.row_stats.copy())
-    cells = n * n
-    print(f"{n} x {n}, order {order}, {threads} thread(s); one stage (order 2: the first stage's passes):")
+    cells = sum(max(k._cell_span(spans, box, j)[1] - k._cell_span(spans, box, j)[0], 0) for j in range(box[0], box[1]))
+    print(f"{label}, {threads} thread(s), {cells} computed cells, resting material: {bool(any_rest)}; one stage "
+          "(order 2: the first stage's passes), per computed cell:")
     passes = {
         "fill_ghosts": lambda: k.fill_ghosts(m, px, py, geo, run.ipar, par, run.series, run.modes, run.time, box),
         "compute_fluxes": lambda: k.compute_fluxes(m, px, py, geo, work, box, par, lim, law, params, run.speed_rows,
@@ -119,11 +143,16 @@ def main(n: int, order: int, threads: int) -> None:
                         ("U update", lambda fixed: _sweep_update(m, px, py, dt, geo, work, box, par, law, params, m1,
                                                                  px1, py1, spans, bad, rest, fixed))):
             every = _median_time(lambda: f(0)) / cells * 1e9
-            one = _median_time(lambda: f(n // 2)) / cells * 1e9
+            one = _median_time(lambda: f((box[0] + box[1]) // 2)) / cells * 1e9
             print(f"  {name:18s} {every:6.2f} / {one:6.2f}")
         work[:] = saved
 
 
 if __name__ == "__main__":
-    args = [int(a) for a in sys.argv[1:]]
-    main(*(args + [600, 1, 1][len(args):]))
+    if sys.argv[1:2] == ["avakot"]:
+        t_run, n_threads = (float(sys.argv[2]) if len(sys.argv) > 2 else 65.0), (int(sys.argv[3]) if len(sys.argv) > 3
+                                                                                  else 1)
+        main(*avakot_run(t_run, n_threads), n_threads)
+    else:
+        n_cells, order_, n_threads = [int(a) for a in sys.argv[1:]] + [600, 1, 1][len(sys.argv) - 1:]
+        main(*plane_run(n_cells, order_, n_threads), n_threads)
