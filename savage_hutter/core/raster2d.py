@@ -1155,49 +1155,71 @@ def _cell_still(m, px, py, px_a, py_a, w_a, w_b, ux_, uy_, geo, work, j, i, insi
     return MOVING
 
 
+@njit(inline="always", cache=True, error_model="numpy")
+def _still_flag(m, px, py, px_a, py_a, w_a, w_b, geo, work, jc, i, js, iw, rx, ry, dt, g, curv, curv_force, params,
+                dry, wall_w, wall_e, wall_s, wall_n):
+    """`_cell_still` of the computed cell (jc, i) for Coulomb friction, without branches (`_still_row`), given
+    which of its faces hold it as a wall (a closed neighbour, or a step face marked in this stage)."""
+    open_ = geo[GEO_OPEN]
+    c = geo[GEO_C, jc, i]
+    mm = m[jc, i]
+    h = c * mm
+    s_x = geo[GEO_SX, jc, i]
+    s_y = geo[GEO_SY, jc, i]
+    ux = work[W_UX, jc, i]
+    uy = work[W_UY, jc, i]
+    qx, qy, g_n = _stage_momentum(px_a, py_a, w_a, w_b, px, py, work, geo, jc, i, js, iw, ux, uy, mm, rx, ry, dt, g,
+                                  curv, curv_force)
+    # every value loaded before it is tested, and the tests combined with & and |: a load behind a short-circuit
+    # `and` is conditional, which LLVM vectorises as a masked load
+    pxc = px[jc, i]
+    pyc = py[jc, i]
+    qx = 0.0 if ((qx > 0.0) & wall_e) | ((qx < 0.0) & wall_w) else qx
+    qy = 0.0 if ((qy > 0.0) & wall_n) | ((qy < 0.0) & wall_s) else qy
+    proj = s_x * qx + s_y * qy
+    stress = coulomb.basal_stress(params, h, 0.0, g_n)  # Coulomb's stress does not depend on the speed
+    held = c * math.sqrt(qx * qx + qy * qy + proj * proj) <= w_b * dt * stress
+    at_rest = (open_[jc, i] == 0.0) | (h <= dry) | ((pxc == 0.0) & (pyc == 0.0))
+    return STILL if at_rest else (HELD if held else MOVING)
+
+
 @njit(**KERNEL)
-def _still_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, j, a, b, dt, dx, dy, g, curv, curv_force, params, dry):
-    """`_cell_still` of the computed cells a..b-1 of row j into work[W_STILL], for Coulomb friction and no step
-    faces (a state without resting material), with the same arithmetic but without branches, so that the loop
-    vectorises (the still flags 1.4x faster at 600 x 600, order 1)."""
+def _still_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, j, a, b, dt, dx, dy, g, curv, curv_force, params, dry,
+               steps):
+    """`_cell_still` of the computed cells a..b-1 of row j into work[W_STILL], for Coulomb friction, with the same
+    arithmetic but without branches, so that the loop vectorises (the still flags 1.4x faster at 600 x 600, order
+    1). steps (a state with resting material): the step faces marked in this stage (STEP_NEW_* in W_LX / W_LY)
+    hold a cell as walls do; a second loop, so that the flow without resting material reads no lock planes. With
+    resting material on real terrain (avaKot at t = 65 s) the pass took 0.36 ms on the per-cell path, 0.2 ms so."""
     still = work[W_STILL]
-    uxb = work[W_UX]
-    uyb = work[W_UY]
     open_ = geo[GEO_OPEN]
     rx = dt / dx
     ry = dt / dy
     jc = np.uint64(j)
     js = np.uint64(j - 1)
     jn = np.uint64(j + 1)
-    for k in range(b - a):
-        # unsigned indices: no wrap-around test per access (see `_flux_row`)
-        i = np.uint64(a + k)
-        iw = np.uint64(a + k - 1)
-        ie = np.uint64(a + k + 1)
-        c = geo[GEO_C, jc, i]
-        mm = m[jc, i]
-        h = c * mm
-        s_x = geo[GEO_SX, jc, i]
-        s_y = geo[GEO_SY, jc, i]
-        ux = uxb[jc, i]
-        uy = uyb[jc, i]
-        qx, qy, g_n = _stage_momentum(px_a, py_a, w_a, w_b, px, py, work, geo, jc, i, js, iw, ux, uy, mm, rx, ry, dt,
-                                      g, curv, curv_force)
-        # every value loaded before it is tested, and the tests combined with & and |: a load behind a short-circuit
-        # `and` is conditional, which LLVM vectorises as a masked load
-        wall_e = open_[jc, ie] == 0.0
-        wall_w = open_[jc, iw] == 0.0
-        wall_n = open_[jn, i] == 0.0
-        wall_s = open_[js, i] == 0.0
-        pxc = px[jc, i]
-        pyc = py[jc, i]
-        qx = 0.0 if ((qx > 0.0) & wall_e) | ((qx < 0.0) & wall_w) else qx
-        qy = 0.0 if ((qy > 0.0) & wall_n) | ((qy < 0.0) & wall_s) else qy
-        proj = s_x * qx + s_y * qy
-        stress = coulomb.basal_stress(params, h, 0.0, g_n)  # Coulomb's stress does not depend on the speed
-        held = c * math.sqrt(qx * qx + qy * qy + proj * proj) <= w_b * dt * stress
-        at_rest = (open_[jc, i] == 0.0) | (h <= dry) | ((pxc == 0.0) & (pyc == 0.0))
-        still[jc, i] = STILL if at_rest else (HELD if held else MOVING)
+    if steps:
+        lx = work[W_LX]
+        ly = work[W_LY]
+        for k in range(b - a):
+            i = np.uint64(a + k)
+            iw = np.uint64(a + k - 1)
+            ie = np.uint64(a + k + 1)
+            wall_w = (open_[jc, iw] == 0.0) | (lx[jc, iw] == STEP_NEW_RIGHT)
+            wall_e = (open_[jc, ie] == 0.0) | (lx[jc, i] == STEP_NEW_LEFT)
+            wall_s = (open_[js, i] == 0.0) | (ly[js, i] == STEP_NEW_RIGHT)
+            wall_n = (open_[jn, i] == 0.0) | (ly[jc, i] == STEP_NEW_LEFT)
+            still[jc, i] = _still_flag(m, px, py, px_a, py_a, w_a, w_b, geo, work, jc, i, js, iw, rx, ry, dt, g, curv,
+                                       curv_force, params, dry, wall_w, wall_e, wall_s, wall_n)
+    else:
+        for k in range(b - a):
+            # unsigned indices: no wrap-around test per access (see `_flux_row`)
+            i = np.uint64(a + k)
+            iw = np.uint64(a + k - 1)
+            ie = np.uint64(a + k + 1)
+            still[jc, i] = _still_flag(m, px, py, px_a, py_a, w_a, w_b, geo, work, jc, i, js, iw, rx, ry, dt, g, curv,
+                                       curv_force, params, dry, open_[jc, iw] == 0.0, open_[jc, ie] == 0.0,
+                                       open_[js, i] == 0.0, open_[jn, i] == 0.0)
 
 
 @njit(**NO_NRT)
@@ -1494,16 +1516,17 @@ def _curvature_flags(par):
 @njit(inline="always", cache=True, error_model="numpy")
 def _still_flags_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, box, spans, j, law, params, any_rest, dt, dx, dy, g,
                      curv, curv_force, dry, common_paths):
-    """The still flags (`_cell_still`, into work[W_STILL]) of row j of the box plus one: under Coulomb friction
-    without resting material (no step faces), the computed cells on the branch-free path of `_still_row` (unless
-    common_paths is false, for tests), the ring cells around them by `_still_cells_row`; otherwise every cell by
-    `_still_cells_row`. One call per row (the pass S of `hold_and_update`)."""
+    """The still flags (`_cell_still`, into work[W_STILL]) of row j of the box plus one: under Coulomb friction,
+    the computed cells on the branch-free path of `_still_row` (with the stage's step faces where the state holds
+    resting material; unless common_paths is false, for tests), the ring cells around them by `_still_cells_row`;
+    under the other laws every cell by `_still_cells_row`. One call per row (the pass S of `hold_and_update`)."""
     nx = m.shape[1]
     ca, cb = _cell_span(spans, box, j)
     ra, rb = _span(spans, SPAN_RING, j, max(box[2] - 1, 1), min(box[3] + 1, nx - 1))
-    common = common_paths and law == COULOMB and not any_rest and cb > ca
+    common = common_paths and law == COULOMB and cb > ca
     if common:
-        _still_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, j, ca, cb, dt, dx, dy, g, curv, curv_force, params, dry)
+        _still_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, j, ca, cb, dt, dx, dy, g, curv, curv_force, params, dry,
+                   any_rest)
     _still_cells_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, j, ra, rb, ca, cb, common, any_rest, dt, dx, dy, g,
                      curv, curv_force, law, params, dry)
 
