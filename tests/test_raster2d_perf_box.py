@@ -115,10 +115,12 @@ def test_pipeline_chunks_bit_for_bit(order):
 @pytest.mark.parametrize("slope_break", ["keep_speed", "map_velocity"])
 def test_common_paths_give_the_bits_of_the_general_code(order, slope_break):
     """The branch-free row functions of the still flags and the update (`_still_row`, `_update_row`; the latter
-    adds the slope-break momentum in the rows that have a slope break) give bit for bit, the sign of zero
-    included, what the general per-cell code gives (`_common_paths=False`). The bed is rough on its northern
-    half (a slope break at nearly every cell there) and a plane on its southern half; the release spans both,
-    and walls bring material to rest."""
+    adds the slope-break momentum in the rows that have a slope break, the former treats the stage's step faces
+    as walls when the state holds resting material) give bit for bit, the sign of zero included, what the
+    general per-cell code gives (`_common_paths=False`). The bed is rough on its northern half (a slope break at
+    nearly every cell there) and a plane on its southern half; the release spans both, and walls bring material
+    to rest (the test fails with the step faces left out of `_still_row`, or the slope-break add out of
+    `_update_row`)."""
     rng = np.random.default_rng(11)
     X, Y = centred_grid(64, 2.0)
     z = tilted_plane(24.0, 250.0, X, Y) + np.where(Y > 0.0, 0.3 * rng.standard_normal(X.shape), 0.0)
