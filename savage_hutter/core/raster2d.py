@@ -1190,7 +1190,7 @@ def _still_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, j, a, b, dt, dx, dy, 
     arithmetic but without branches, so that the loop vectorises (the still flags 1.4x faster at 600 x 600, order
     1). steps (a state with resting material): the step faces marked in this stage (STEP_NEW_* in W_LX / W_LY)
     hold a cell as walls do; a second loop, so that the flow without resting material reads no lock planes. With
-    resting material on real terrain (avaKot at t = 65 s) the pass took 0.36 ms on the per-cell path, 0.2 ms so."""
+    resting material on real terrain (avaKot at t = 65 s) the pass took 0.36 ms on the per-cell path, 0.25 ms so."""
     still = work[W_STILL]
     open_ = geo[GEO_OPEN]
     rx = dt / dx
