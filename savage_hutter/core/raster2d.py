@@ -1374,6 +1374,41 @@ def _still_cells_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, j, a, b, ca, cb
                                       step_n)
 
 
+@njit(**KERNEL)
+def _step_flags_row(m, px, py, geo, work, j, a, b, dry):
+    """The first part of `_step_faces_row` on the cells a..b-1 of row j (j >= 1, a >= 1), without branches, so that
+    the loop vectorises: work[W_STEP] = work[W_STEP_ALT] on the wet cells at rest, 0 on the others (kept where it
+    is 0 already). Returns the offsets from a of the first and the last wet cell with a neighbour at rest whose
+    W_STEP_ALT flag is set, the cells whose faces `_step_faces_row` tests (n and -1 if none)."""
+    open_ = geo[GEO_OPEN]
+    cc = geo[GEO_C]
+    step = work[W_STEP]
+    fresh = work[W_STEP_ALT]
+    jc = np.uint64(j)
+    js = np.uint64(j - 1)
+    jn = np.uint64(j + 1)
+    n = b - a
+    first = n
+    last = -1
+    for k in range(n):
+        # unsigned indices: no wrap-around test per access (see `_flux_row`); every value loaded before it is
+        # tested, and the tests combined with & and | (a load behind a short-circuit test is a masked load)
+        i = np.uint64(a + k)
+        iw = np.uint64(a + k - 1)
+        ie = np.uint64(a + k + 1)
+        wet = (open_[jc, i] != 0.0) & (cc[jc, i] * m[jc, i] > dry)
+        at_rest = wet & (px[jc, i] == 0.0) & (py[jc, i] == 0.0)
+        s = step[jc, i]
+        step[jc, i] = fresh[jc, i] if at_rest else (0.0 if s != 0.0 else s)
+        press = wet & (((px[jc, iw] == 0.0) & (py[jc, iw] == 0.0) & (fresh[jc, iw] != 0.0))
+                       | ((px[jc, ie] == 0.0) & (py[jc, ie] == 0.0) & (fresh[jc, ie] != 0.0))
+                       | ((px[js, i] == 0.0) & (py[js, i] == 0.0) & (fresh[js, i] != 0.0))
+                       | ((px[jn, i] == 0.0) & (py[jn, i] == 0.0) & (fresh[jn, i] != 0.0)))
+        first = min(first, k if press else n)
+        last = max(last, k if press else -1)
+    return first, last
+
+
 @njit(**NO_NRT)
 def _step_faces_row(m, px, py, geo, work, j, a, b, dry, limiter, chi):
     """For the cells a..b-1 of row j in a state with resting material (`hold_and_update`): the step flag of each
@@ -1383,17 +1418,16 @@ def _step_faces_row(m, px, py, geo, work, j, a, b, dry, limiter, chi):
     the lock plane. One call per row."""
     j = max(j, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
     open_ = geo[GEO_OPEN]
-    step = work[W_STEP]
     fresh = work[W_STEP_ALT]
     ux = work[W_UX]
     uy = work[W_UY]
-    for col in range(a, b):
+    # the flags of every cell, and the span of the cells that press on a resting neighbour with its flag set, on
+    # a branch-free path; the loop below visits only those (on avaKot's runout this pass cost 11.5 ns a cell of
+    # the box, most of them moving cells whose four neighbours it tested one by one)
+    first, last = _step_flags_row(m, px, py, geo, work, j, a, b, dry)
+    for col in range(a + first, a + last + 1):
         i = max(col, 1)
         wet = open_[j, i] != 0.0 and geo[GEO_C, j, i] * m[j, i] > dry
-        if wet and px[j, i] == 0.0 and py[j, i] == 0.0:
-            step[j, i] = fresh[j, i]
-        elif step[j, i] != 0.0:
-            step[j, i] = 0.0
         if not wet:
             continue
         for side in range(4):  # west, east, south, north
