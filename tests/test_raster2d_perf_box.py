@@ -172,3 +172,39 @@ def test_no_prange_with_a_conditional_bound():
                     and any(isinstance(sub, ast.IfExp) for arg in node.args for sub in ast.walk(arg))):
                 offenders.append(f"{path.name}:{node.lineno}")
     assert not offenders, offenders
+
+
+def test_step_flags_row_follows_the_per_cell_rule():
+    """`_step_flags_row` (the branch-free first part of the step faces) against the per-cell rule it replaced, on
+    random rows with many zeros: W_STEP = W_STEP_ALT on the wet cells at rest, 0 on the others (a zero kept as
+    it is), and the first and last wet cell with a neighbour at rest (all four sides) whose W_STEP_ALT is set."""
+    from savage_hutter.core import raster2d as k
+
+    rng = np.random.default_rng(5)
+    ny, nx, j, dry = 5, 14, 2, 1e-6
+    for trial in range(300):
+        pick = lambda *values: rng.choice(np.array(values, dtype=float), size=(ny, nx))  # noqa: E731
+        m = pick(0.0, 0.0, 0.5 * dry, 2.0, 3.0)
+        px, py = pick(0.0, 0.0, 0.0, 0.7, -0.2), pick(0.0, 0.0, 0.0, -0.4, 0.1)
+        geo = np.zeros((k.GEO_ROWS, ny, nx))
+        geo[k.GEO_OPEN] = pick(1.0, 1.0, 1.0, 0.0)
+        geo[k.GEO_C] = pick(1.0, 0.9)
+        work = np.zeros((k.W_STEP_ALT + 1, ny, nx))
+        work[k.W_STEP] = pick(0.0, 1.0, -0.0)
+        work[k.W_STEP_ALT] = pick(0.0, 0.0, 1.0)
+        a, b = 1 + trial % 3, nx - 1 - trial % 2
+        step, fresh = work[k.W_STEP].copy(), work[k.W_STEP_ALT]
+        pressing = []
+        for i in range(a, b):
+            wet = geo[k.GEO_OPEN, j, i] != 0.0 and geo[k.GEO_C, j, i] * m[j, i] > dry
+            if wet and px[j, i] == 0.0 and py[j, i] == 0.0:
+                step[j, i] = fresh[j, i]
+            elif step[j, i] != 0.0:
+                step[j, i] = 0.0
+            if wet and any(px[jn, i_n] == 0.0 and py[jn, i_n] == 0.0 and fresh[jn, i_n] != 0.0
+                           for jn, i_n in ((j, i - 1), (j, i + 1), (j - 1, i), (j + 1, i))):
+                pressing.append(i - a)
+        first, last = k._step_flags_row(m, px, py, geo, work, j, a, b, dry)
+        assert (first, last) == ((pressing[0], pressing[-1]) if pressing else (b - a, -1)), trial
+        np.testing.assert_array_equal(work[k.W_STEP], step)
+        np.testing.assert_array_equal(np.signbit(work[k.W_STEP]), np.signbit(step))
