@@ -1584,8 +1584,9 @@ def _held_faces_row(m, px, py, geo, work, box, spans, j, x_faces, y_faces, any_r
 def _common_cell(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, jc, i, js, iw, rx, ry, dt, g, curv, curv_force,
                  level, tau, mu, bent_row, dry):
     """(m, px, py) after the stage of cell (jc, i) on the common path of `_update_row`, and whether the cell is
-    common. bent_row (a literal of the caller's loop): the row has cells with a slope break, and `_turn_row` wrote
-    W_TX / W_TY for every cell of it, +0.0 for the cells without one; the slope-break momentum w_b W_TX is then
+    common. bent_row (a literal, from `_update_row`'s calls of `_common_cells`): the row has cells with a slope
+    break, and `_turn_row` wrote W_TX / W_TY for every cell of it, +0.0 for the cells without one; the slope-break
+    momentum w_b W_TX is then
     added to every cell, as `_update_cells_row` adds it to those with one (adding +0.0 changes no value, only a
     momentum component of -0.0 would become +0.0). The add is unconditional: a select between the two sums
     stopped LLVM from vectorising the loop (2.3x slower)."""
@@ -1634,34 +1635,35 @@ def _update_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, a, b, 
     (bent_row, from `_turn_row`). It writes (m, px, py)_out as `_update_cells_row` does and general[i] = 0 for
     these cells, else 1: `_update_cells_row` computes those on its general path, which overwrites the outputs
     (and counts the resting and the bad cells; a common cell is neither). Returns the number of cells a..b-1
-    left to the general path. Two loops, with and without the slope-break momentum: rows without a slope break
-    (a plane), and every row under `slope_break = "map_velocity"`, run the one that reads no W_TX / W_TY."""
+    left to the general path. Two compiled copies of the loop (`_common_cells`), with and without the slope-break
+    momentum: rows without a slope break (a plane), and every row under `slope_break = "map_velocity"`, run the
+    one that reads no W_TX / W_TY."""
+    # (the literal True / False of each call folds the slope-break add in or out of the inlined loop)
+    if bent_row:
+        return _common_cells(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, a, b, rx, ry, dt, g, curv,
+                             curv_force, level, tau, mu, True, dry, m_out, px_out, py_out, general)
+    return _common_cells(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, a, b, rx, ry, dt, g, curv,
+                         curv_force, level, tau, mu, False, dry, m_out, px_out, py_out, general)
+
+
+@njit(inline="always", cache=True, error_model="numpy")
+def _common_cells(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, a, b, rx, ry, dt, g, curv, curv_force,
+                  level, tau, mu, bent_row, dry, m_out, px_out, py_out, general):
+    """The loop of `_update_row` over the cells a..b-1 of row j (bent_row a literal: see `_common_cell`)."""
     jc = np.uint64(j)
     js = np.uint64(j - 1)
     left = 0
-    if bent_row:
-        for k in range(b - a):
-            # unsigned indices: no wrap-around test per access (see `_flux_row`)
-            i = np.uint64(a + k)
-            m_new, qx_new, qy_new, common = _common_cell(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, jc, i,
-                                                         js, np.uint64(a + k - 1), rx, ry, dt, g, curv, curv_force,
-                                                         level, tau, mu, True, dry)
-            m_out[jc, i] = m_new
-            px_out[jc, i] = qx_new
-            py_out[jc, i] = qy_new
-            general[i] = 0 if common else 1
-            left += 0 if common else 1
-    else:
-        for k in range(b - a):
-            i = np.uint64(a + k)
-            m_new, qx_new, qy_new, common = _common_cell(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, jc, i,
-                                                         js, np.uint64(a + k - 1), rx, ry, dt, g, curv, curv_force,
-                                                         level, tau, mu, False, dry)
-            m_out[jc, i] = m_new
-            px_out[jc, i] = qx_new
-            py_out[jc, i] = qy_new
-            general[i] = 0 if common else 1
-            left += 0 if common else 1
+    for k in range(b - a):
+        # unsigned indices: no wrap-around test per access (see `_flux_row`)
+        i = np.uint64(a + k)
+        m_new, qx_new, qy_new, common = _common_cell(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, jc, i, js,
+                                                     np.uint64(a + k - 1), rx, ry, dt, g, curv, curv_force, level,
+                                                     tau, mu, bent_row, dry)
+        m_out[jc, i] = m_new
+        px_out[jc, i] = qx_new
+        py_out[jc, i] = qy_new
+        general[i] = 0 if common else 1
+        left += 0 if common else 1
     return left
 
 
@@ -1684,8 +1686,9 @@ def _update_cells_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, dt, geo, work,
     function `_update_row`, the others through the general loop below; both give the same bits. Updates the
     computed cells of `set_spans` (SPAN_CELLS); the other cells of the row within SPAN_READ, which the next stage
     reads, are dry at rest and get zeros. bent_row: `_turn_row` found cells with a slope break in the row (and
-    wrote W_TX / W_TY for all its cells). common_paths false (tests) sends every cell to the general loop. Returns (bad, resting): the number of cells with h < 0 beyond round-off
-    plus 10^9 per non-finite value, and the number of wet cells at rest (P = 0) after the stage."""
+    wrote W_TX / W_TY for all its cells). common_paths false (tests) sends every cell to the general loop.
+    Returns (bad, resting): the number of cells with h < 0 beyond round-off plus 10^9 per non-finite value, and
+    the number of wet cells at rest (P = 0) after the stage."""
     i0, i1 = box[2], box[3]
     dx = par[P_DX]
     dy = par[P_DY]
@@ -1885,9 +1888,9 @@ def hold_and_update(m_a, px_a, py_a, m, px, py, w_a, w_b, dt, geo, work, box, pa
       work[W_TX] / work[W_TY], over w_b), which U adds before the friction projection;
     - U: the update of the cell (`_update_cells_row`).
 
-    The four passes run row by row in chunks of ipar[I_PIPE_ROWS] (>= 4) rows or more (`_pipeline_rows`), in parallel over the
-    chunks, so that U reads what S and H wrote from the cache: at 1000 x 1000 the planes no longer fit in it, and
-    on two cores memory bandwidth limited the separate sweeps. The rows at the bottom of each chunk (S of the
+    The four passes run row by row in chunks of ipar[I_PIPE_ROWS] (>= 4) rows or more (`_pipeline_rows`), in
+    parallel over the chunks, so that U reads what S and H wrote from the cache: at 1000 x 1000 the planes no
+    longer fit in it, and on two cores memory bandwidth limited the separate sweeps. The rows at the bottom of each chunk (S of the
     rows on both sides, H of the y-faces between them) are done first, in a parallel loop of their own, as
     the chunk below may run first. The results are those of four separate sweeps, bit for bit."""
     ny, nx = m.shape
@@ -1915,7 +1918,8 @@ def hold_and_update(m_a, px_a, py_a, m, px, py, w_a, w_b, dt, geo, work, box, pa
     threads = max(ipar[I_THREADS], 1)
     if any_rest:
         for q in prange(j1 - j0 + 1):
-            j = max(j0 - 1 + _spread(q, j1 - j0 + 1, threads), 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
+            # (j >= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
+            j = max(j0 - 1 + _spread(q, j1 - j0 + 1, threads), 1)
             ca, cb = _cell_span(spans, box, j)
             if j >= j0 and cb > ca:
                 _rest_criteria_row(m, px, py, geo, work, j, ca - 1, cb, False, dx, dy, kk, g, law, params, dry)
@@ -1923,7 +1927,7 @@ def hold_and_update(m_a, px_a, py_a, m, px, py, w_a, w_b, dt, geo, work, box, pa
             ya, yb = _hull(ca, cb, na, nb, na, nb)
             _rest_criteria_row(m, px, py, geo, work, j, ya, yb, True, dx, dy, kk, g, law, params, dry)
         for q in prange(j1 - j0):
-            j = max(j0 + _spread(q, j1 - j0, threads), 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests)
+            j = max(j0 + _spread(q, j1 - j0, threads), 1)  # (>= 1 anyway: see above)
             ca, cb = _cell_span(spans, box, j)
             _step_holds_row(m, px, py, px_a, py_a, w_a, w_b, ux, uy, geo, work, step, j, ca, cb, dt, dx, dy, g,
                             curv, curv_force, law, params, dry, limiter, chi, fresh)
