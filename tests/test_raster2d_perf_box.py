@@ -208,3 +208,80 @@ def test_step_flags_row_follows_the_per_cell_rule():
         assert (first, last) == ((pressing[0], pressing[-1]) if pressing else (b - a, -1)), trial
         np.testing.assert_array_equal(work[k.W_STEP], step)
         np.testing.assert_array_equal(np.signbit(work[k.W_STEP]), np.signbit(step))
+
+
+@pytest.mark.parametrize("bent_row", [False, True])
+def test_update_row_paths_give_the_bits_of_the_general_code(bent_row):
+    """`_update_cells_row` with its branch-free paths (`_update_row`: the common cells, then `_margin_cells`: the
+    films within their speed bound and the cells that end the stage dry) against its general per-cell code alone,
+    on random rows: thick moving cells, films (some beyond their bound), dry and empty cells, cells whose outflow
+    empties them to round-off (m_stage slightly below 0, which the general path clamps to 0), resting, held and
+    closed cells, locked and step faces, both stages of Heun's scheme. Bit for bit, the sign of zero included, and
+    the same counts of bad and resting cells. Fails with the speed bound or the m_stage test left out of
+    `_margin_cells`."""
+    from savage_hutter.core import raster2d as k
+    from savage_hutter.friction.dispatch import COULOMB
+
+    rng = np.random.default_rng(7)
+    ny, nx, j, dry = 5, 26, 2, 1e-6
+    par = np.zeros(k.PAR_ROWS)
+    par[[k.P_DX, k.P_DY, k.P_DRY, k.P_LEVEL, k.P_G, k.P_K, k.P_CHI, k.P_CURV, k.P_TURN]] = (
+        2.0, 2.0, dry, 1.0, 9.81, 1.0, 1.0, 1.0, 1.0)
+    params = np.array([np.tan(np.radians(20.0))])
+    box = np.array([1, ny - 1, 1, nx - 1])
+    spans = np.zeros((k.SPAN_ROWS, ny), dtype=np.int64)
+    kinds = {"margin": 0, "clamped": 0}
+    for trial in range(400):
+        pick = lambda *values: rng.choice(np.array(values, dtype=float), size=(ny, nx))  # noqa: E731
+        dt = rng.uniform(0.005, 0.05)
+        rx = dt / par[k.P_DX]
+        m_b = pick(0.0, 0.0, 0.3 * dry, 3.0 * dry, 2e-4, 5e-3, 0.4, 2.0)
+        px_b = m_b * pick(0.0, 0.0, 1.5, -0.8, 40.0) + pick(0.0, 0.0, 0.0, 1e-9)
+        py_b = m_b * pick(0.0, 0.0, -1.2, 0.6, -30.0)
+        stage_two = trial % 2 == 1
+        w_a, w_b = (0.5, 0.5) if stage_two else (0.0, 1.0)
+        m_a, px_a, py_a = (pick(0.0, 0.3 * dry, 2e-4, 0.4), 0.1 * px_b, py_b) if stage_two else (m_b, px_b, py_b)
+        geo = np.zeros((k.GEO_ROWS, ny, nx))
+        geo[k.GEO_OPEN] = pick(1.0, 1.0, 1.0, 1.0, 1.0, 0.0)
+        geo[k.GEO_C] = pick(1.0, 0.93)
+        geo[k.GEO_SX], geo[k.GEO_SY] = rng.normal(0.0, 0.3, (2, ny, nx))
+        geo[[k.GEO_HXX, k.GEO_HXY, k.GEO_HYY]] = rng.normal(0.0, 0.05, (3, ny, nx))
+        work = np.zeros((k.WORK_ROWS, ny, nx))
+        for plane in (k.W_FXM, k.W_FYM):
+            work[plane] = pick(0.0, 0.0, 1.0) * rng.normal(0.0, 0.05, (ny, nx))
+        for plane in (k.W_FXN, k.W_FXT, k.W_FYN, k.W_FYT):
+            work[plane] = rng.normal(0.0, 0.05, (ny, nx))
+        # outflows that empty a cell to round-off: m_stage a few ulps either side of 0
+        empty = rng.random(nx) < 0.15
+        work[k.W_FXM, j, empty] = m_b[j, empty] / rx * (1.0 + rng.choice([-1e-15, 0.0, 1e-15, 3e-15], empty.sum()))
+        work[k.W_FXM, j - 1][empty] = 0.0
+        work[k.W_LX] = pick(0.0, 0.0, 0.0, 0.0, 1.0, k.STEP_LEFT, k.STEP_RIGHT)
+        work[k.W_LY] = pick(0.0, 0.0, 0.0, 0.0, 1.0, k.STEP_LEFT, k.STEP_RIGHT)
+        # the flags as `_cell_still` sets them: MOVING only on open wet cells with momentum
+        can_move = (geo[k.GEO_OPEN] != 0.0) & (geo[k.GEO_C] * m_b > dry) & ((px_b != 0.0) | (py_b != 0.0))
+        work[k.W_STILL] = np.where(can_move, pick(k.MOVING, k.MOVING, k.MOVING, k.HELD), pick(k.STILL, k.HELD))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            work[k.W_UX] = np.where(m_b > 0.0, px_b / np.maximum(m_b, dry), 0.0)
+            work[k.W_UY] = np.where(m_b > 0.0, py_b / np.maximum(m_b, dry), 0.0)
+        if bent_row:
+            work[k.W_PLANAR] = pick(1.0, 2.0)
+            work[[k.W_TX, k.W_TY]] = np.where(work[k.W_PLANAR] == 2.0, rng.normal(0.0, 0.01, (2, ny, nx)), 0.0)
+        else:
+            work[k.W_PLANAR] = 1.0
+        a, b = 1 + trial % 3, nx - 1 - trial % 2
+        spans[2 * k.SPAN_CELLS], spans[2 * k.SPAN_CELLS + 1] = a, b
+        spans[2 * k.SPAN_READ], spans[2 * k.SPAN_READ + 1] = a - 1, b + 1
+        outputs = []
+        for common_paths in (True, False):
+            out = np.full((3, ny, nx), np.nan)
+            counts = k._update_cells_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, dt, geo, work, box, par,
+                                         COULOMB, params, out[0], out[1], out[2], spans, j, bent_row, common_paths)
+            outputs.append((out, counts))
+        (fast, fast_counts), (general, general_counts) = outputs
+        assert fast_counts == general_counts, trial
+        np.testing.assert_array_equal(fast, general, err_msg=str(trial))
+        np.testing.assert_array_equal(np.signbit(fast), np.signbit(general), err_msg=str(trial))
+        h_new = general[0, j, a:b] * geo[k.GEO_C, j, a:b]
+        kinds["margin"] += int(np.sum((h_new < 1e4 * dry) & (geo[k.GEO_OPEN, j, a:b] != 0.0)))
+        kinds["clamped"] += int(np.sum(empty[a:b] & (general[0, j, a:b] == w_a * m_a[j, a:b])))
+    assert kinds["margin"] > 1000 and kinds["clamped"] > 50, kinds

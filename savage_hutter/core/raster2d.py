@@ -1583,13 +1583,15 @@ def _held_faces_row(m, px, py, geo, work, box, spans, j, x_faces, y_faces, any_r
 @njit(inline="always", cache=True, error_model="numpy")
 def _common_cell(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, jc, i, js, iw, rx, ry, dt, g, curv, curv_force,
                  level, tau, mu, bent_row, dry):
-    """(m, px, py) after the stage of cell (jc, i) on the common path of `_update_row`, and whether the cell is
-    common. bent_row (a literal, from `_update_row`'s calls of `_common_cells`): the row has cells with a slope
-    break, and `_turn_row` wrote W_TX / W_TY for every cell of it, +0.0 for the cells without one; the slope-break
-    momentum w_b W_TX is then
-    added to every cell, as `_update_cells_row` adds it to those with one (adding +0.0 changes no value, only a
-    momentum component of -0.0 would become +0.0). The add is unconditional: a select between the two sums
-    stopped LLVM from vectorising the loop (2.3x slower)."""
+    """(m, px, py) after the stage of cell (jc, i) on the common path of `_update_row`, whether the cell is common
+    (it moves, see `_update_row`, and is at least 10^4 h_dry thick after the stage), and whether it is a film (it
+    moves but is thinner: `_update_cells_row` bounds its speed, `_margin_cells` tests the bound).
+
+    bent_row (a literal, from `_update_row`'s calls of `_common_cells`): the row has cells with a slope break, and
+    `_turn_row` wrote W_TX / W_TY for every cell of it, +0.0 for the cells without one; the slope-break momentum
+    w_b W_TX is then added to every cell, as `_update_cells_row` adds it to those with one (adding +0.0 changes no
+    value, only a momentum component of -0.0 would become +0.0). The add is unconditional: a select between the
+    two sums stopped LLVM from vectorising the loop (2.3x slower)."""
     f_w = work[W_FXM, jc, iw]
     f_e = work[W_FXM, jc, i]
     f_s = work[W_FYM, js, i]
@@ -1617,54 +1619,106 @@ def _common_cell(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, jc, i, j
     # cell is open: `_cell_still`)
     open_faces = ((work[W_LX, jc, iw] == 0.0) & (work[W_LX, jc, i] == 0.0) & (work[W_LY, js, i] == 0.0)
                   & (work[W_LY, jc, i] == 0.0))
-    common = ((m_stage >= 0.0) & (work[W_STILL, jc, i] == MOVING) & open_faces & (q_mag > 0.0) & (s_new >= 0.0)
-              & (m_src > 0.0) & (m_new * c > dry) & (m_new * c >= 1e4 * dry) & (m_new >= 0.0)
-              & ((qx_new != 0.0) | (qy_new != 0.0))
+    moving = ((m_stage >= 0.0) & (work[W_STILL, jc, i] == MOVING) & open_faces & (q_mag > 0.0) & (s_new >= 0.0)
+              & (m_src > 0.0) & (m_new * c > dry) & (m_new >= 0.0) & ((qx_new != 0.0) | (qy_new != 0.0))
               & is_finite(m_new) & is_finite(qx_new) & is_finite(qy_new))
-    return m_new, qx_new, qy_new, common
+    thick = m_new * c >= 1e4 * dry
+    return m_new, qx_new, qy_new, moving & thick, moving & (not thick)
 
 
 @njit(**KERNEL)
-def _update_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, a, b, rx, ry, dt, g, curv, curv_force,
+def _update_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, a, b, rx, ry, dt, g, kg, curv, curv_force,
                 level, tau, mu, bent_row, dry, m_out, px_out, py_out, general):
     """The common case of `_update_cells_row` for the cells a..b-1 of row j, with the same arithmetic but without
     branches, so that the loop vectorises (the update 2.1x faster at 600 x 600, order 1): in a Coulomb run
     (friction coefficient mu), an open cell that moves (W_STILL MOVING) with its four faces unlocked, which
-    friction does not stop in the stage, thicker than 10^4 h_dry after the stage, with h >= 0 and a finite state
-    that still moves (`_common_cell`), the slope-break momentum included where the row has a slope break
+    friction does not stop in the stage, with h >= 0 and a finite state that still moves (`_common_cell`), thicker
+    than 10^4 h_dry after the stage, the slope-break momentum included where the row has a slope break
     (bent_row, from `_turn_row`). It writes (m, px, py)_out as `_update_cells_row` does and general[i] = 0 for
     these cells, else 1: `_update_cells_row` computes those on its general path, which overwrites the outputs
     (and counts the resting and the bad cells; a common cell is neither). Returns the number of cells a..b-1
     left to the general path. Two compiled copies of the loop (`_common_cells`), with and without the slope-break
     momentum: rows without a slope break (a plane), and every row under `slope_break = "map_velocity"`, run the
-    one that reads no W_TX / W_TY."""
+    one that reads no W_TX / W_TY. In rows with cells left, `_margin_cells` then takes the films within their speed
+    bound and the cells that end the stage dry off the general path."""
     # (the literal True / False of each call folds the slope-break add in or out of the inlined loop)
     if bent_row:
-        return _common_cells(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, a, b, rx, ry, dt, g, curv,
+        left = _common_cells(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, a, b, rx, ry, dt, g, curv,
                              curv_force, level, tau, mu, True, dry, m_out, px_out, py_out, general)
-    return _common_cells(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, a, b, rx, ry, dt, g, curv,
-                         curv_force, level, tau, mu, False, dry, m_out, px_out, py_out, general)
+    else:
+        left = _common_cells(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, a, b, rx, ry, dt, g, curv,
+                             curv_force, level, tau, mu, False, dry, m_out, px_out, py_out, general)
+    if left > 0:
+        left -= _margin_cells(m_a, m_b, w_a, w_b, geo, work, j, a, b, rx, ry, dt, g, kg, dry, m_out, px_out, py_out,
+                              general)
+    return left
 
 
 @njit(inline="always", cache=True, error_model="numpy")
 def _common_cells(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, a, b, rx, ry, dt, g, curv, curv_force,
                   level, tau, mu, bent_row, dry, m_out, px_out, py_out, general):
-    """The loop of `_update_row` over the cells a..b-1 of row j (bent_row a literal: see `_common_cell`)."""
+    """The loop of `_update_row` over the cells a..b-1 of row j (bent_row a literal: see `_common_cell`): general[i]
+    = 0 for the common cells, 2 for the films, else 1. Returns the number of cells not common."""
     jc = np.uint64(j)
     js = np.uint64(j - 1)
     left = 0
     for k in range(b - a):
         # unsigned indices: no wrap-around test per access (see `_flux_row`)
         i = np.uint64(a + k)
-        m_new, qx_new, qy_new, common = _common_cell(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, jc, i, js,
-                                                     np.uint64(a + k - 1), rx, ry, dt, g, curv, curv_force, level,
-                                                     tau, mu, bent_row, dry)
+        m_new, qx_new, qy_new, common, film = _common_cell(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, jc,
+                                                           i, js, np.uint64(a + k - 1), rx, ry, dt, g, curv,
+                                                           curv_force, level, tau, mu, bent_row, dry)
         m_out[jc, i] = m_new
         px_out[jc, i] = qx_new
         py_out[jc, i] = qy_new
-        general[i] = 0 if common else 1
-        left += 0 if common else 1
+        # (the code by arithmetic on the exclusive flags: a chain of selects stopped the loop from vectorising)
+        general[i] = 1 - np.int64(common) + np.int64(film)
+        left += 1 - np.int64(common)
     return left
+
+
+@njit(inline="always", cache=True, error_model="numpy")
+def _margin_cells(m_a, m_b, w_a, w_b, geo, work, j, a, b, rx, ry, dt, g, kg, dry, m_out, px_out, py_out, general):
+    """The cells of a flow's margins among the cells a..b-1 of row j that `_common_cells` left to the general path
+    (general[i] != 0) but whose state after the stage the general path of `_update_cells_row` would leave as
+    the common path gives it, or gives without arithmetic: they become common (general[i] = 0). Returns their
+    number. On real terrain they are most of the margins (avaKot at t = 65 s: 16902 films and 11787 dry cells
+    among 34578 computed ones, 2800 cells left to the general path instead of 29750):
+
+    - a film (general[i] = 2) whose speed after the stage does not exceed its own bound |V| + 2 sqrt(K g c h)
+      + g dt (`_char_speed` of the stage's state, the general path's arithmetic) keeps its state;
+    - an open cell that is dry after the stage (0 <= h <= h_dry, finite, with m_stage >= 0 from the mass fluxes
+      of `_cell_mass_fluxes`, zero across a locked face) gets its mass and zero momentum (+0.0), whatever its
+      momentum was.
+
+    Its own loop, run only on rows with general cells: the selects it needs stopped `_common_cells`' loop from
+    vectorising (3x slower)."""
+    jc = np.uint64(j)
+    js = np.uint64(j - 1)
+    ux = work[W_UX]
+    uy = work[W_UY]
+    done = 0
+    for k in range(b - a):
+        i = np.uint64(a + k)
+        iw = np.uint64(a + k - 1)
+        code = general[i]
+        qx = px_out[jc, i]
+        qy = py_out[jc, i]
+        proj = geo[GEO_SX, jc, i] * qx + geo[GEO_SY, jc, i] * qy
+        v_new = math.sqrt(qx * qx + qy * qy + proj * proj) / m_out[jc, i]
+        bound = _char_speed(m_b, ux, uy, geo, jc, i, kg) + g * dt
+        f_w, f_e, f_s, f_n = _cell_mass_fluxes(work[W_LX], work[W_LY], work[W_FXM], work[W_FYM], jc, i, js, iw)
+        m_stage = m_b[jc, i] - (rx * (f_e - f_w) + ry * (f_n - f_s))
+        m_new = w_a * m_a[jc, i] + w_b * m_stage
+        dried = ((code != 0) & (geo[GEO_OPEN, jc, i] != 0.0) & (m_stage >= 0.0) & (m_new * geo[GEO_C, jc, i] <= dry)
+                 & (m_new >= 0.0) & is_finite(m_new))
+        kept = (code == 2) & (v_new <= bound)
+        m_out[jc, i] = m_new if dried else m_out[jc, i]
+        px_out[jc, i] = 0.0 if dried else qx
+        py_out[jc, i] = 0.0 if dried else qy
+        general[i] = 0 if dried or kept else code
+        done += 1 if dried or kept else 0
+    return done
 
 
 @njit(inline="always", cache=True, error_model="numpy")
@@ -1721,8 +1775,8 @@ def _update_cells_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, dt, geo, work,
     general = np.ones(rb, dtype=np.int8)
     left = cb - ca
     if cb > ca and law == COULOMB and common_paths:
-        left = _update_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, ca, cb, rx, ry, dt, g, curv,
-                           curv_force, level, tau, params[0], bent_row, dry, m_out, px_out, py_out, general)
+        left = _update_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, ca, cb, rx, ry, dt, g, kg,
+                           curv, curv_force, level, tau, params[0], bent_row, dry, m_out, px_out, py_out, general)
     if left == 0:
         # every computed cell of the row took the common path: the loop below has only the cells outside
         # them to clear (as it would), and no counts
