@@ -212,13 +212,12 @@ def test_step_flags_row_follows_the_per_cell_rule():
 
 @pytest.mark.parametrize("bent_row", [False, True])
 def test_update_row_paths_give_the_bits_of_the_general_code(bent_row):
-    """`_update_cells_row` with its branch-free paths (`_update_row`: the common cells, then `_margin_cells`: the
-    films within their speed bound and the cells that end the stage dry) against its general per-cell code alone,
-    on random rows: thick moving cells, films (some beyond their bound), dry and empty cells, cells whose outflow
-    empties them to round-off (m_stage slightly below 0, which the general path clamps to 0), resting, held and
-    closed cells, locked and step faces, both stages of Heun's scheme. Bit for bit, the sign of zero included, and
-    the same counts of bad and resting cells. Fails with the speed bound or the m_stage test left out of
-    `_margin_cells`."""
+    """`_update_cells_row` with its branch-free path (`_update_row`, which also marks the films, whose speed bound
+    the general loop then tests on its values first) against its general per-cell code alone, on random rows:
+    thick moving cells, films (some beyond their bound), dry and empty cells, cells whose outflow empties them to
+    round-off (m_stage slightly below 0, which the general path clamps to 0), resting, held and closed cells,
+    locked and step faces, both stages of Heun's scheme. Bit for bit, the sign of zero included, and the same
+    counts of bad and resting cells. Fails with the films' bound test left out."""
     from savage_hutter.core import raster2d as k
     from savage_hutter.friction.dispatch import COULOMB
 

@@ -1585,7 +1585,7 @@ def _common_cell(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, jc, i, j
                  level, tau, mu, bent_row, dry):
     """(m, px, py) after the stage of cell (jc, i) on the common path of `_update_row`, whether the cell is common
     (it moves, see `_update_row`, and is at least 10^4 h_dry thick after the stage), and whether it is a film (it
-    moves but is thinner: `_update_cells_row` bounds its speed, `_margin_cells` tests the bound).
+    moves but is thinner: `_update_cells_row` bounds its speed, and tests the bound on these values first).
 
     bent_row (a literal, from `_update_row`'s calls of `_common_cells`): the row has cells with a slope break, and
     `_turn_row` wrote W_TX / W_TY for every cell of it, +0.0 for the cells without one; the slope-break momentum
@@ -1627,7 +1627,7 @@ def _common_cell(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, jc, i, j
 
 
 @njit(**KERNEL)
-def _update_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, a, b, rx, ry, dt, g, kg, curv, curv_force,
+def _update_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, a, b, rx, ry, dt, g, curv, curv_force,
                 level, tau, mu, bent_row, dry, m_out, px_out, py_out, general):
     """The common case of `_update_cells_row` for the cells a..b-1 of row j, with the same arithmetic but without
     branches, so that the loop vectorises (the update 2.1x faster at 600 x 600, order 1): in a Coulomb run
@@ -1639,8 +1639,8 @@ def _update_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, a, b, 
     (and counts the resting and the bad cells; a common cell is neither). Returns the number of cells a..b-1
     left to the general path. Two compiled copies of the loop (`_common_cells`), with and without the slope-break
     momentum: rows without a slope break (a plane), and every row under `slope_break = "map_velocity"`, run the
-    one that reads no W_TX / W_TY. In rows with cells left, `_margin_cells` then takes the films within their speed
-    bound and the cells that end the stage dry off the general path."""
+    one that reads no W_TX / W_TY. general[i] = 2 marks a film (`_common_cell`), whose speed bound the general
+    path tests first."""
     # (the literal True / False of each call folds the slope-break add in or out of the inlined loop)
     if bent_row:
         left = _common_cells(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, a, b, rx, ry, dt, g, curv,
@@ -1648,9 +1648,6 @@ def _update_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, a, b, 
     else:
         left = _common_cells(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, a, b, rx, ry, dt, g, curv,
                              curv_force, level, tau, mu, False, dry, m_out, px_out, py_out, general)
-    if left > 0:
-        left -= _margin_cells(m_a, m_b, w_a, w_b, geo, work, j, a, b, rx, ry, dt, g, kg, dry, m_out, px_out, py_out,
-                              general)
     return left
 
 
@@ -1678,50 +1675,6 @@ def _common_cells(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, a, b
 
 
 @njit(inline="always", cache=True, error_model="numpy")
-def _margin_cells(m_a, m_b, w_a, w_b, geo, work, j, a, b, rx, ry, dt, g, kg, dry, m_out, px_out, py_out, general):
-    """The cells of a flow's margins among the cells a..b-1 of row j that `_common_cells` left to the general path
-    (general[i] != 0) but whose state after the stage the general path of `_update_cells_row` would leave as
-    the common path gives it, or gives without arithmetic: they become common (general[i] = 0). Returns their
-    number. On real terrain they are most of the margins (avaKot at t = 65 s: 16902 films and 11787 dry cells
-    among 34578 computed ones, 2800 cells left to the general path instead of 29750):
-
-    - a film (general[i] = 2) whose speed after the stage does not exceed its own bound |V| + 2 sqrt(K g c h)
-      + g dt (`_char_speed` of the stage's state, the general path's arithmetic) keeps its state;
-    - an open cell that is dry after the stage (0 <= h <= h_dry, finite, with m_stage >= 0 from the mass fluxes
-      of `_cell_mass_fluxes`, zero across a locked face) gets its mass and zero momentum (+0.0), whatever its
-      momentum was.
-
-    Its own loop, run only on rows with general cells: the selects it needs stopped `_common_cells`' loop from
-    vectorising (3x slower)."""
-    jc = np.uint64(j)
-    js = np.uint64(j - 1)
-    ux = work[W_UX]
-    uy = work[W_UY]
-    done = 0
-    for k in range(b - a):
-        i = np.uint64(a + k)
-        iw = np.uint64(a + k - 1)
-        code = general[i]
-        qx = px_out[jc, i]
-        qy = py_out[jc, i]
-        proj = geo[GEO_SX, jc, i] * qx + geo[GEO_SY, jc, i] * qy
-        v_new = math.sqrt(qx * qx + qy * qy + proj * proj) / m_out[jc, i]
-        bound = _char_speed(m_b, ux, uy, geo, jc, i, kg) + g * dt
-        f_w, f_e, f_s, f_n = _cell_mass_fluxes(work[W_LX], work[W_LY], work[W_FXM], work[W_FYM], jc, i, js, iw)
-        m_stage = m_b[jc, i] - (rx * (f_e - f_w) + ry * (f_n - f_s))
-        m_new = w_a * m_a[jc, i] + w_b * m_stage
-        dried = ((code != 0) & (geo[GEO_OPEN, jc, i] != 0.0) & (m_stage >= 0.0) & (m_new * geo[GEO_C, jc, i] <= dry)
-                 & (m_new >= 0.0) & is_finite(m_new))
-        kept = (code == 2) & (v_new <= bound)
-        m_out[jc, i] = m_new if dried else m_out[jc, i]
-        px_out[jc, i] = 0.0 if dried else qx
-        py_out[jc, i] = 0.0 if dried else qy
-        general[i] = 0 if dried or kept else code
-        done += 1 if dried or kept else 0
-    return done
-
-
-@njit(inline="always", cache=True, error_model="numpy")
 def _clear_cells(m_out, px_out, py_out, j, a, b):
     """Zero state in the cells a..b-1 of row j (the cells of the box outside the computed ones, which the next stage
     reads as dry at rest)."""
@@ -1729,6 +1682,18 @@ def _clear_cells(m_out, px_out, py_out, j, a, b):
         m_out[j, i] = 0.0
         px_out[j, i] = 0.0
         py_out[j, i] = 0.0
+
+
+@njit(inline="always", cache=True, error_model="numpy")
+def _within_bound(m_b, ux, uy, geo, m_out, px_out, py_out, j, i, dt, g, kg):
+    """Whether the speed of the state (m, px, py)_out of cell (j, i) stays within the cell's own bound |V| +
+    2 sqrt(K g c h) + g dt (`_char_speed` of the stage's state m_b, film velocities ux, uy): the first test of
+    the speed bound of thin layers in `_update_cells_row`, with its arithmetic."""
+    qx = px_out[j, i]
+    qy = py_out[j, i]
+    proj = geo[GEO_SX, j, i] * qx + geo[GEO_SY, j, i] * qy
+    v_new = math.sqrt(qx * qx + qy * qy + proj * proj) / m_out[j, i]
+    return v_new <= _char_speed(m_b, ux, uy, geo, j, i, kg) + g * dt
 
 
 @njit(inline="always", cache=True, error_model="numpy")
@@ -1775,8 +1740,8 @@ def _update_cells_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, dt, geo, work,
     general = np.ones(rb, dtype=np.int8)
     left = cb - ca
     if cb > ca and law == COULOMB and common_paths:
-        left = _update_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, ca, cb, rx, ry, dt, g, kg,
-                           curv, curv_force, level, tau, params[0], bent_row, dry, m_out, px_out, py_out, general)
+        left = _update_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, ca, cb, rx, ry, dt, g, curv,
+                           curv_force, level, tau, params[0], bent_row, dry, m_out, px_out, py_out, general)
     if left == 0:
         # every computed cell of the row took the common path: the loop below has only the cells outside
         # them to clear (as it would), and no counts
@@ -1786,6 +1751,9 @@ def _update_cells_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, dt, geo, work,
     for col in range(ra, rb):
         i = max(col, 1)
         if general[i] == 0:
+            continue
+        if general[i] == 2 and _within_bound(m_b, uxb, uyb, geo, m_out, px_out, py_out, j, i, dt, g, kg):
+            # a film of `_update_row` whose speed stays within its bound: the path below gives it the same state
             continue
         if open_[j, i] == 0.0 or i < ca or i >= cb:
             m_out[j, i] = 0.0
@@ -1807,8 +1775,16 @@ def _update_cells_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, dt, geo, work,
             if m_stage > -1e-12 * scale:
                 m_stage = 0.0
         m_new = w_a * m_a[j, i] + w_b * m_stage
-        m_src = mb + level * (m_stage - mb)
         c = cc[j, i]
+        if m_new * c <= dry and m_new >= 0.0 and is_finite(m_new):
+            # dry after the stage: the path below gives it zero momentum whatever its momentum was, and counts it
+            # neither bad nor resting (on real terrain most of a flow's margins: avaKot at t = 65 s has 11787
+            # such cells among its 34578 computed ones)
+            m_out[j, i] = m_new
+            px_out[j, i] = 0.0
+            py_out[j, i] = 0.0
+            continue
+        m_src = mb + level * (m_stage - mb)
         s_x = sx[j, i]
         s_y = sy[j, i]
         pxb = px_b[j, i]
