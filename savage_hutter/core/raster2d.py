@@ -1635,20 +1635,18 @@ def _update_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, a, b, 
     friction does not stop in the stage, with h >= 0 and a finite state that still moves (`_common_cell`), thicker
     than 10^4 h_dry after the stage, the slope-break momentum included where the row has a slope break
     (bent_row, from `_turn_row`). It writes (m, px, py)_out as `_update_cells_row` does and general[i] = 0 for
-    these cells, else 1: `_update_cells_row` computes those on its general path, which overwrites the outputs
-    (and counts the resting and the bad cells; a common cell is neither). Returns the number of cells a..b-1
-    left to the general path. Two compiled copies of the loop (`_common_cells`), with and without the slope-break
-    momentum: rows without a slope break (a plane), and every row under `slope_break = "map_velocity"`, run the
-    one that reads no W_TX / W_TY. general[i] = 2 marks a film (`_common_cell`), whose speed bound the general
-    path tests first."""
+    these cells, 2 for the films (moving but thinner than 10^4 h_dry), else 1: `_update_cells_row` computes those
+    on its general path, which overwrites the outputs (and counts the resting and the bad cells; a common cell is
+    neither), and first tests a film's speed bound on the values written here. Returns the number of cells
+    a..b-1 left to the general path. Two compiled copies of the loop (`_common_cells`), with and without the
+    slope-break momentum: rows without a slope break (a plane), and every row under `slope_break =
+    "map_velocity"`, run the one that reads no W_TX / W_TY."""
     # (the literal True / False of each call folds the slope-break add in or out of the inlined loop)
     if bent_row:
-        left = _common_cells(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, a, b, rx, ry, dt, g, curv,
+        return _common_cells(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, a, b, rx, ry, dt, g, curv,
                              curv_force, level, tau, mu, True, dry, m_out, px_out, py_out, general)
-    else:
-        left = _common_cells(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, a, b, rx, ry, dt, g, curv,
-                             curv_force, level, tau, mu, False, dry, m_out, px_out, py_out, general)
-    return left
+    return _common_cells(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, geo, work, j, a, b, rx, ry, dt, g, curv,
+                         curv_force, level, tau, mu, False, dry, m_out, px_out, py_out, general)
 
 
 @njit(inline="always", cache=True, error_model="numpy")
@@ -1920,9 +1918,10 @@ def hold_and_update(m_a, px_a, py_a, m, px, py, w_a, w_b, dt, geo, work, box, pa
 
     The four passes run row by row in chunks of ipar[I_PIPE_ROWS] (>= 4) rows or more (`_pipeline_rows`), in
     parallel over the chunks, so that U reads what S and H wrote from the cache: at 1000 x 1000 the planes no
-    longer fit in it, and on two cores memory bandwidth limited the separate sweeps. The rows at the bottom of each chunk (S of the
-    rows on both sides, H of the y-faces between them) are done first, in a parallel loop of their own, as
-    the chunk below may run first. The results are those of four separate sweeps, bit for bit."""
+    longer fit in it, and on two cores memory bandwidth limited the separate sweeps. The rows at the bottom of
+    each chunk (S of the rows on both sides, H of the y-faces between them) are done first, in a parallel loop
+    of their own, as the chunk below may run first. The results are those of four separate sweeps, bit for
+    bit."""
     ny, nx = m.shape
     j0, j1, i0, i1 = box[0], box[1], box[2], box[3]
     dx = par[P_DX]
