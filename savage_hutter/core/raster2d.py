@@ -1360,9 +1360,7 @@ def _still_cells_row(m, px, py, px_a, py_a, w_a, w_b, geo, work, j, a, b, ca, cb
             lo, hi = (a, b) if part == 0 else (b, b)
         for col in range(lo, hi):
             i = max(col, 1)
-            inside = i >= ca and i < cb
-            if skip_inside and inside:
-                continue
+            inside = i >= ca and i < cb  # (never with skip_inside: the loops above miss the computed cells)
             step_w = step_e = step_s = step_n = False
             if any_rest and inside:
                 step_w = lx[j, i - 1] == STEP_NEW_RIGHT
@@ -1683,15 +1681,13 @@ def _clear_cells(m_out, px_out, py_out, j, a, b):
 
 
 @njit(inline="always", cache=True, error_model="numpy")
-def _within_bound(m_b, ux, uy, geo, m_out, px_out, py_out, j, i, dt, g, kg):
-    """Whether the speed of the state (m, px, py)_out of cell (j, i) stays within the cell's own bound |V| +
-    2 sqrt(K g c h) + g dt (`_char_speed` of the stage's state m_b, film velocities ux, uy): the first test of
-    the speed bound of thin layers in `_update_cells_row`, with its arithmetic."""
-    qx = px_out[j, i]
-    qy = py_out[j, i]
+def _speed_and_bound(m_b, ux, uy, geo, j, i, qx, qy, m_new, dt, g, kg):
+    """(|V|, bound) of cell (j, i) after the stage, for the speed bound of thin layers in `_update_cells_row`: the
+    bed-tangent speed of the momentum (qx, qy) over m_new, and the cell's own bound |V| + 2 sqrt(K g c h) + g dt
+    (`_char_speed` of the stage's state m_b, film velocities ux, uy)."""
     proj = geo[GEO_SX, j, i] * qx + geo[GEO_SY, j, i] * qy
-    v_new = math.sqrt(qx * qx + qy * qy + proj * proj) / m_out[j, i]
-    return v_new <= _char_speed(m_b, ux, uy, geo, j, i, kg) + g * dt
+    v_new = math.sqrt(qx * qx + qy * qy + proj * proj) / m_new
+    return v_new, _char_speed(m_b, ux, uy, geo, j, i, kg) + g * dt
 
 
 @njit(inline="always", cache=True, error_model="numpy")
@@ -1750,9 +1746,12 @@ def _update_cells_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, dt, geo, work,
         i = max(col, 1)
         if general[i] == 0:
             continue
-        if general[i] == 2 and _within_bound(m_b, uxb, uyb, geo, m_out, px_out, py_out, j, i, dt, g, kg):
-            # a film of `_update_row` whose speed stays within its bound: the path below gives it the same state
-            continue
+        if general[i] == 2:
+            v_new, bound = _speed_and_bound(m_b, uxb, uyb, geo, j, i, px_out[j, i], py_out[j, i], m_out[j, i], dt, g,
+                                            kg)
+            if v_new <= bound:
+                # a film of `_update_row` whose speed stays within its bound: the path below gives it the same state
+                continue
         if open_[j, i] == 0.0 or i < ca or i >= cb:
             m_out[j, i] = 0.0
             px_out[j, i] = 0.0
@@ -1834,9 +1833,7 @@ def _update_cells_row(m_a, px_a, py_a, m_b, px_b, py_b, w_a, w_b, dt, geo, work,
             # of its neighbourhood plus what gravity adds in the step. HLL does not bound the velocity, and
             # in films next to a deposit its momentum diffusion (without matching mass) otherwise makes
             # |V| arbitrary.
-            proj = s_x * qx + s_y * qy
-            v_new = math.sqrt(qx * qx + qy * qy + proj * proj) / m_new
-            bound = _char_speed(m_b, uxb, uyb, geo, j, i, kg) + g * dt
+            v_new, bound = _speed_and_bound(m_b, uxb, uyb, geo, j, i, qx, qy, m_new, dt, g, kg)
             if v_new > bound:
                 for jj, ii in ((j, i - 1), (j, i + 1), (j - 1, i), (j + 1, i)):
                     bound = max(bound, _char_speed(m_b, uxb, uyb, geo, jj, ii, kg) + g * dt)
