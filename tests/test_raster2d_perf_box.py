@@ -284,3 +284,82 @@ def test_update_row_paths_give_the_bits_of_the_general_code(bent_row):
         kinds["margin"] += int(np.sum((h_new < 1e4 * dry) & (geo[k.GEO_OPEN, j, a:b] != 0.0)))
         kinds["clamped"] += int(np.sum(empty[a:b] & (general[0, j, a:b] == w_a * m_a[j, a:b])))
     assert kinds["margin"] > 1000 and kinds["clamped"] > 50, kinds
+
+
+@pytest.mark.parametrize("y_face", [False, True])
+@pytest.mark.parametrize("any_rest", [False, True])
+def test_held_row_gives_the_locks_and_fluxes_of_the_per_face_rule(y_face, any_rest):
+    """`_held_row` (its branch-free pass for the open faces, then a loop that skips the static criterion where
+    `_hold_face` does not read it) against the rule face by face, on random rows: the step marks of the stage,
+    open faces between moving cells, dry faces, and every other face through its criterion (from the planes of
+    `_rest_criteria_row` beside resting cells in a state with resting material, else computed) and `_hold_face`.
+    Lock flags and fluxes bit for bit. Fails when the criterion is skipped at faces where one cell moves and the
+    mass flux runs against both cells' velocities (there `_hold_face` gives the donor's upwind flux)."""
+    from savage_hutter.core import raster2d as k
+    from savage_hutter.friction.dispatch import COULOMB
+
+    rng = np.random.default_rng(11)
+    ny, nx, j, dry = 5, 26, 2, 1e-6
+    dx = dy = 2.0
+    kk, g, chi = 1.0, 9.81, 1.0
+    params = np.array([np.tan(np.radians(20.0))])
+    jn, di = (j + 1, 0) if y_face else (j, 1)
+    lock_plane, fm_plane, fn_plane, ft_plane = ((k.W_LY, k.W_FYM, k.W_FYN, k.W_FYT) if y_face
+                                                else (k.W_LX, k.W_FXM, k.W_FXN, k.W_FXT))
+    crit_plane, drive_plane = (k.W_CRIT_Y, k.W_DRIVE_Y) if y_face else (k.W_CRIT_X, k.W_DRIVE_X)
+    skipped = changed = 0
+    for trial in range(300):
+        pick = lambda *values: rng.choice(np.array(values, dtype=float), size=(ny, nx))  # noqa: E731
+        m = pick(0.0, 0.3 * dry, 3.0 * dry, 2e-3, 0.4, 1.0, 2.0)
+        px = m * pick(0.0, 0.0, 1.5, -0.8, 4.0)
+        py = m * pick(0.0, 0.0, -1.2, 0.6, -3.0)
+        geo = np.zeros((k.GEO_ROWS, ny, nx))
+        geo[k.GEO_OPEN] = pick(1.0, 1.0, 1.0, 1.0, 1.0, 0.0)
+        geo[k.GEO_C] = pick(1.0, 0.93)
+        geo[k.GEO_SX], geo[k.GEO_SY] = rng.normal(0.0, 0.4, (2, ny, nx))
+        work = np.zeros((k.WORK_ROWS, ny, nx))
+        for plane in (fm_plane, fn_plane, ft_plane):
+            work[plane] = rng.normal(0.0, 0.05, (ny, nx))
+        work[lock_plane] = pick(0.0, 0.0, 0.0, 1.0, k.STEP_NEW_LEFT, k.STEP_NEW_RIGHT, k.STEP_LEFT, k.STEP_RIGHT)
+        work[crit_plane] = pick(0.0, 1.0)
+        work[drive_plane] = rng.normal(0.0, 1.0, (ny, nx))
+        # the flags as `_cell_still` sets them: MOVING only on open wet cells with momentum
+        can_move = (geo[k.GEO_OPEN] != 0.0) & (geo[k.GEO_C] * m > dry) & ((px != 0.0) | (py != 0.0))
+        work[k.W_STILL] = np.where(can_move, pick(k.MOVING, k.MOVING, k.HELD), pick(k.STILL, k.HELD))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            work[k.W_UX] = np.where(m > 0.0, px / np.maximum(m, dry), 0.0)
+            work[k.W_UY] = np.where(m > 0.0, py / np.maximum(m, dry), 0.0)
+        u_n, u_t = (work[k.W_UY], work[k.W_UX]) if y_face else (work[k.W_UX], work[k.W_UY])
+        p_n = py if y_face else px
+        a, b = 1 + trial % 3, nx - 2 - trial % 2
+        expected = work.copy()
+        lock, f_m, f_n, f_t = (expected[p] for p in (lock_plane, fm_plane, fn_plane, ft_plane))
+        still, open_ = work[k.W_STILL], geo[k.GEO_OPEN]
+        for i in range(a, b):
+            i_n = i + di
+            if any_rest and k.STEP_NEW_LEFT <= lock[j, i] < k.STEP_LEFT:
+                lock[j, i] += k.STEP_LEFT - k.STEP_NEW_LEFT
+                continue
+            s1, s2, f = still[j, i], still[jn, i_n], f_m[j, i]
+            against = k._against(f, u_n[j, i], u_n[jn, i_n])
+            if s1 == k.MOVING and s2 == k.MOVING and not against:
+                lock[j, i] = 0.0
+                continue
+            if k._dry_face(m, geo, j, i, jn, i_n, dry):
+                lock[j, i] = 1.0
+                continue
+            if any_rest and k._beside_rest(m, px, py, geo, j, i, jn, i_n, dry):
+                crit, dn = work[crit_plane, j, i], work[drive_plane, j, i]
+            else:
+                crit, dn = k._face_criterion(m, geo, j, i, y_face, dx, dy, kk, g, COULOMB, params, dry)
+            result = k._hold_face(crit, dn, s1, s2, open_[j, i], open_[jn, i_n], p_n[j, i], p_n[jn, i_n], u_n[j, i],
+                                  u_n[jn, i_n], u_t[j, i], u_t[jn, i_n], f, f_n[j, i], f_t[j, i], chi)
+            lock[j, i], f_m[j, i], f_n[j, i], f_t[j, i] = result
+            one_moving = (s1 == k.MOVING) != (s2 == k.MOVING)
+            skipped += int(one_moving and (not against or open_[j, i] == 0.0 or open_[jn, i_n] == 0.0))
+            changed += int(one_moving and result[1] != f)
+        k._held_row(m, px, py, geo, work, j, a, b, y_face, any_rest, dx, dy, kk, g, COULOMB, params, dry, chi)
+        for plane in (lock_plane, fm_plane, fn_plane, ft_plane):
+            np.testing.assert_array_equal(work[plane], expected[plane], err_msg=f"trial {trial}, plane {plane}")
+    # faces whose criterion the loop skips, and faces with one moving cell whose flux the rule replaces
+    assert skipped > 500 and changed > 20, (skipped, changed)

@@ -1482,9 +1482,12 @@ def _held_row(m, px, py, geo, work, j, a, b, y_face, any_rest, dx, dy, kk, g, la
     """The held test of `hold_and_update` at the y-faces (j, a..b-1) if y_face, else at the x-faces (j, a..b-1): the
     lock flag of each face in work[W_LY] / work[W_LX] and, where friction decides them, its fluxes
     (`_hold_face`). A step face marked in this stage (STEP_NEW_*) becomes STEP_*; a face between two moving cells
-    whose mass flux does not run against them both is open; a dry face is locked; else the static criterion
-    decides, read from the planes of `_rest_criteria_row` at faces with a resting cell on a side (any_rest),
-    computed (`_face_criterion`) at the others. One call per row and direction."""
+    whose mass flux does not run against them both is open, and so is a face with one moving cell where the flux
+    does not run against them both or a side is closed (`_hold_face` reads no criterion there); a dry face is
+    locked; else the static criterion decides, read from the planes of `_rest_criteria_row` at faces with a
+    resting cell on a side (any_rest), computed (`_face_criterion`) at the others. One call per row and
+    direction. On avaKot at t = 65 s (one thread) the held test took 0.64-0.65 ms with the criterion at those
+    faces, 0.32-0.42 ms without."""
     j = max(j, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
     jn = j + 1 if y_face else j
     di = 0 if y_face else 1
@@ -1522,7 +1525,15 @@ def _held_row(m, px, py, geo, work, j, a, b, y_face, any_rest, dx, dy, kk, g, la
             s1 = still[j, i]
             s2 = still[jn, i_n]
             f = f_m[j, i]
-            if s1 == MOVING and s2 == MOVING and not _against(f, u_n[j, i], u_n[jn, i_n]):
+            against = _against(f, u_n[j, i], u_n[jn, i_n])
+            if s1 == MOVING and s2 == MOVING and not against:
+                lock[j, i] = 0.0
+                continue
+            if (s1 == MOVING) != (s2 == MOVING) and (not against or open_[j, i] == 0.0 or open_[jn, i_n] == 0.0):
+                # one cell moves, and f does not run against them both or a side is closed: `_hold_face` opens
+                # the face and keeps its fluxes whatever its criterion and driving, which are not computed (on
+                # real terrain most of the faces this loop visits: a flow's margins, beside cells no thicker
+                # than h_dry)
                 lock[j, i] = 0.0
                 continue
             if _dry_face(m, geo, j, i, jn, i_n, dry):
@@ -1908,7 +1919,8 @@ def hold_and_update(m_a, px_a, py_a, m, px, py, w_a, w_b, dt, geo, work, box, pa
 
     - S: the still flags of the cells of the box plus one (`_cell_still`, in work[W_STILL]);
     - H: per face the lock flag in work[W_LX] / work[W_LY] and the fluxes of `_hold_face`; the criterion is
-      evaluated only at faces with a still cell, so a flow that moves everywhere pays one test per cell;
+      evaluated only at faces with a still cell where `_hold_face` reads it, so a flow that moves everywhere pays
+      one test per cell;
     - T (par[P_TURN] = 1): the slope-break momentum of each cell from the final mass fluxes (`_turn_inflow`, in
       work[W_TX] / work[W_TY], over w_b), which U adds before the friction projection;
     - U: the update of the cell (`_update_cells_row`).
