@@ -386,6 +386,27 @@ def _beside_rest(m, px, py, geo, j1, i1, j2, i2, dry):
     return _resting(m, px, py, geo, j1, i1, dry) or _resting(m, px, py, geo, j2, i2, dry)
 
 
+@njit(**KERNEL)
+def _resting_span(m, px, py, geo, j, a, b, dry):
+    """[lo, hi): the columns of row j from its first to its last resting cell (`_resting`) in a..b-1 (lo >= hi if
+    there is none), without branches, so that the loop vectorises: the per-face and per-cell passes for resting
+    material (`_rest_criteria_row`, `_step_holds_row`) visit only those columns. Their tests of every cell with
+    short-circuit tests cost avaKot's box (at t = 65 s, 34578 computed cells, 2140 at rest) some 0.1 ms a pass."""
+    open_ = geo[GEO_OPEN]
+    cc = geo[GEO_C]
+    jc = np.uint64(j)
+    n = b - a
+    first = n
+    last = -1
+    for k in range(n):
+        i = np.uint64(a + k)  # unsigned: no wrap-around test per access (see `_flux_row`)
+        # (& not and: every value loaded before it is tested, see `_still_flag`)
+        rest = (px[jc, i] == 0.0) & (py[jc, i] == 0.0) & (open_[jc, i] != 0.0) & (cc[jc, i] * m[jc, i] > dry)
+        first = min(first, k if rest else n)
+        last = max(last, k if rest else -1)
+    return a + first, a + last + 1
+
+
 @njit(**NO_NRT)
 def _face_criterion(m, geo, j, i, y_face, dx, dy, kk, g, law, params, dry):
     """`_criterion_y` at y-face (j, i) if y_face, else `_criterion_x` at x-face (j, i): the static criterion of a
@@ -407,14 +428,19 @@ def _rest_criteria_row(m, px, py, geo, work, j, a, b, y_face, dx, dy, kk, g, law
     if y_face:
         crit_plane = work[W_CRIT_Y]
         drive_plane = work[W_DRIVE_Y]
-        for col in range(a, b):
+        # only the columns from the first to the last resting cell of either row (`_resting_span`)
+        lo_1, hi_1 = _resting_span(m, px, py, geo, j, a, b, dry)
+        lo_2, hi_2 = _resting_span(m, px, py, geo, j + 1, a, b, dry)
+        for col in range(min(lo_1, lo_2), max(hi_1, hi_2)):
             i = max(col, 1)
             if _beside_rest(m, px, py, geo, j, i, j + 1, i, dry):
                 crit_plane[j, i], drive_plane[j, i] = _criterion_y(m, geo, j, i, dx, dy, kk, g, law, params, dry)
     else:
         crit_plane = work[W_CRIT_X]
         drive_plane = work[W_DRIVE_X]
-        for col in range(a, b):
+        # only the faces from the one west of the first resting cell of cells a..b to the one east of the last
+        lo, hi = _resting_span(m, px, py, geo, j, a, b + 1, dry)
+        for col in range(max(a, lo - 1), min(b, hi)):
             i = max(col, 1)
             if _beside_rest(m, px, py, geo, j, i, j, i + 1, dry):
                 crit_plane[j, i], drive_plane[j, i] = _criterion_x(m, geo, j, i, dx, dy, kk, g, law, params, dry)
@@ -1029,7 +1055,8 @@ def _step_holds_row(m, px, py, px_a, py_a, w_a, w_b, ux, uy, geo, work, before, 
     counts the references of each array argument at each call), a third of the first step of a release, and
     inlined into `hold_and_update` it would add 20 s to the cold compile."""
     j = max(j, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
-    for col in range(a, b):
+    lo, hi = _resting_span(m, px, py, geo, j, a, b, dry)
+    for col in range(lo, hi):
         i = max(col, 1)
         if _resting(m, px, py, geo, j, i, dry):
             fresh[j, i] = _step_holds(m, px, py, px_a, py_a, w_a, w_b, ux, uy, geo, work, before, j, i, dt, dx, dy,
