@@ -1086,38 +1086,40 @@ def _step_holds(m, px, py, px_a, py_a, w_a, w_b, ux, uy, geo, work, before, j, i
     wall_e = geo[GEO_OPEN, j, i + 1] == 0.0
     wall_s = geo[GEO_OPEN, j - 1, i] == 0.0
     wall_n = geo[GEO_OPEN, j + 1, i] == 0.0
-    for side in range(4):
-        jn = j + (1 if side == 3 else (-1 if side == 2 else 0))
-        in_ = i + (1 if side == 1 else (-1 if side == 0 else 0))
-        # first: does the neighbour press against the cell (the cell is the step)? then: does the cell press
-        # against a thicker resting neighbour that was a step in the stage before? (one call site of _step_face)
-        ok = False
-        fn = ft = 0.0
-        for turn in range(2):
+    # per side, first (turn 0): does the neighbour press against the cell (the cell is the step)? Without such a
+    # side the cell is no step, and the second test is not made. Then (turn 1), at the other sides: does the cell
+    # press against a thicker resting neighbour that was a step in the stage before? (One call site of
+    # _step_face; `done` marks the sides decided.)
+    done = 0
+    for turn in range(2):
+        for side in range(4):
+            if done & (1 << side):
+                continue
+            jn = j + (1 if side == 3 else (-1 if side == 2 else 0))
+            in_ = i + (1 if side == 1 else (-1 if side == 0 else 0))
             if turn == 0:
                 jr, ir, ja, ia = j, i, jn, in_
             elif before[jn, in_] != 0.0 and px[jn, in_] == 0.0 and py[jn, in_] == 0.0:
                 jr, ir, ja, ia = jn, in_, j, i
             else:
-                break
+                continue
             ok, _, fn, ft = _step_face(m, px, py, ux, uy, geo, work, jr, ir, ja, ia, dry, limiter, chi)
-            if ok:
-                break
-        if not ok:
-            continue
-        if turn == 0:
-            pressed += 1
-        pushed = turn == 1  # the step the cell presses against takes its push, as a wall
-        if side == 0:
-            xn_w, xt_w, wall_w = fn, ft, wall_w or pushed
-        elif side == 1:
-            xn_e, xt_e, wall_e = fn, ft, wall_e or pushed
-        elif side == 2:
-            yn_s, yt_s, wall_s = fn, ft, wall_s or pushed
-        else:
-            yn_n, yt_n, wall_n = fn, ft, wall_n or pushed
-    if pressed == 0:
-        return 0.0
+            if not ok:
+                continue
+            done |= 1 << side
+            if turn == 0:
+                pressed += 1
+            pushed = turn == 1  # the step the cell presses against takes its push, as a wall
+            if side == 0:
+                xn_w, xt_w, wall_w = fn, ft, wall_w or pushed
+            elif side == 1:
+                xn_e, xt_e, wall_e = fn, ft, wall_e or pushed
+            elif side == 2:
+                yn_s, yt_s, wall_s = fn, ft, wall_s or pushed
+            else:
+                yn_n, yt_n, wall_n = fn, ft, wall_n or pushed
+        if pressed == 0:
+            return 0.0
     qx, qy, g_n = _momentum_of_faces(px_a, py_a, w_a, w_b, px, py, geo, j, i, 0.0, 0.0, m[j, i], dt / dx, dt / dy,
                                      dt, g, curv, curv_force, xn_w, xn_e, xt_w, xt_e, yn_s, yn_n, yt_s, yt_n)
     if (qx > 0.0 and wall_e) or (qx < 0.0 and wall_w):
