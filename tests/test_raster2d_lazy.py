@@ -280,3 +280,41 @@ def test_release_validation():
     h[40, 12] = 0.0
     h[46, 31] = -5.0  # a closed cell: ignored, as before
     Raster2D.from_arrays(z, DX, thickness=h, closed=closed)
+
+
+def test_small_release_maps_its_planes_in_small_pages():
+    """A release on a small part of a large grid gets its planes in 4 kB pages (`small_pages`): the resident set
+    grows by the box's rows, not by the 2 MB huge pages numpy advises for big arrays (170 rows of a 1504-wide plane
+    each). Where the kernel backs advised arrays with huge pages (transparent_hugepage 'madvise' or 'always'), the
+    first step with them grows the resident set by some 36 planes x 2 MB more; this test fails then (on a kernel
+    without huge pages it cannot tell the two apart)."""
+    from pathlib import Path
+
+    from savage_hutter.grids.raster2d import SMALL_PAGES_BELOW, small_pages
+
+    assert small_pages(10, 100) and not small_pages(int(SMALL_PAGES_BELOW * 100), 100)
+
+    def rss():
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) * 1024
+        pytest.skip("no /proc/self/status")
+
+    law = {"law": "coulomb", "delta_deg": 20.0}
+    outflow = {edge: "outflow" for edge in ("west", "east", "south", "north")}
+    slope = -np.tan(np.radians(25.0))
+    small = np.tile(slope * np.arange(40, dtype=float), (40, 1))
+    Raster2D.from_arrays(small, 1.0, thickness=np.where(small < -5.0, 1.0, 0.0), boundary=outflow, order=1,
+                         friction_law=law).advance(1e9, 2)  # the kernels compiled or loaded before the count
+    n = 1500
+    z = np.tile(slope * np.arange(n, dtype=float), (n, 1))
+    h = np.zeros((n, n))
+    h[700:720, 100:120] = 1.0
+    before = rss()
+    run = Raster2D.from_arrays(z, 1.0, thickness=h, boundary=outflow, order=1, friction_law=law)
+    run.advance(1e9, 1)
+    grown = rss() - before
+    print(f"resident set grown by {grown / 1e6:.1f} MB")
+    # the bed's copy (18 MB) and some 40 rows of 36 planes in small pages (~12 kB a plane row), against a 2 MB
+    # huge page in each of the 36 planes (72 MB more) with numpy's advice
+    assert grown < 50e6, grown

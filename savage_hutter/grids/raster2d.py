@@ -38,6 +38,39 @@ from ..core import raster2d as k2d
 from ..core.reconstruction import LIMITERS
 
 EDGES = ("west", "east", "south", "north")
+# a release whose bounding box (plus the halo) covers less than this fraction of the grid gets its big planes in
+# small pages (`_page_size`)
+SMALL_PAGES_BELOW = 0.25
+
+
+def small_pages(release_cells: int, grid_cells: int) -> bool:
+    """Whether a run's big planes are mapped in 4 kB pages rather than transparent huge pages: a release whose
+    box covers less than SMALL_PAGES_BELOW of the grid. numpy advises the kernel to back arrays of 4 MB or more
+    with 2 MB huge pages, so the first write to a plane maps 2 MB (128 rows of a 2004-wide plane) where the box
+    needs a few kB; a 50 x 50 release on a 2000 x 2000 DEM touched 218 MB of the planes in 10 s of flow with huge
+    pages, 58 MB without, and its advance took 20-30 % less time (BENCHMARKS.md, session 16). A release over most
+    of the grid writes every plane anyway, and its first step is faster in huge pages (1000 x 1000 from rest:
+    26.9-27.1 against 22.5-23.0 M cell-updates/s)."""
+    return release_cells < SMALL_PAGES_BELOW * grid_cells
+
+
+@contextmanager
+def _page_size(small: bool):
+    """Allocate numpy arrays inside the block without (small) or with numpy's huge-page advice (its process-wide
+    setting, restored after; a no-op where this numpy has no such setting)."""
+    try:
+        from numpy._core import multiarray
+    except ImportError:  # numpy < 2
+        from numpy.core import multiarray
+    setter = getattr(multiarray, "_set_madvise_hugepage", None)
+    if setter is None:
+        yield
+        return
+    previous = setter(not small)
+    try:
+        yield
+    finally:
+        setter(previous)
 
 
 def _inflow_series(spec) -> tuple[np.ndarray, int]:
@@ -230,18 +263,36 @@ class Raster2D:
         sc[g2d.S_DX2], sc[g2d.S_DY2] = dx ** 2, dy ** 2
         sc[g2d.S_FOUR_DXDY] = 4 * dx * dy
         sc[g2d.S_KG] = par[k2d.P_K] * par[k2d.P_G]
-        # big planes as lazily mapped zero pages: only the cells the flow can reach are ever written
-        if _fill_uncomputed is None:
-            geo = np.zeros((k2d.GEO_ROWS,) + shape)
+        # the release's bounding box
+        if thickness is None:
+            rj0, rj1, ri0, ri1 = 0, 0, 0, 0
         else:
-            geo = np.full((k2d.GEO_ROWS,) + shape, float(_fill_uncomputed))
-        m = np.zeros(shape)
-        px = np.zeros(shape)
-        py = np.zeros(shape)
-        peaks = np.zeros((k2d.PEAK_ROWS,) + shape)
+            h_in = np.asarray(thickness, dtype=float)
+            if h_in.shape != z.shape:
+                h_in = np.broadcast_to(h_in, z.shape)
+            rj0, rj1, ri0, ri1, bad = g2d.nonzero_box(np.ascontiguousarray(h_in), open_cells)
+            if bad:
+                raise ValueError("thickness must be finite and >= 0")
+        # big planes as lazily mapped zero pages: only the cells the flow can reach are ever written; in small
+        # pages where the release covers a small part of the grid (`small_pages`), unless the whole grid is
+        # written anyway (the eager geometry, or a box that is the whole grid: inflow or periodic edges, full_box)
+        halo = 2 * k2d.HALO
+        release_cells = (max(rj1 - rj0, 0) + halo) * (max(ri1 - ri0, 0) + halo) if rj1 > rj0 else 0
+        whole = (full_box or not lazy_geometry
+                 or any(ipar[k2d.I_BCW + e] in (k2d.BC_INFLOW, k2d.BC_PERIODIC) for e in range(4)))
+        with _page_size(not whole and small_pages(release_cells, ny * nx)):
+            if _fill_uncomputed is None:
+                geo = np.zeros((k2d.GEO_ROWS,) + shape)
+            else:
+                geo = np.full((k2d.GEO_ROWS,) + shape, float(_fill_uncomputed))
+            m = np.zeros(shape)
+            px = np.zeros(shape)
+            py = np.zeros(shape)
+            peaks = np.zeros((k2d.PEAK_ROWS,) + shape)
+            work = np.zeros((k2d.WORK_ROWS,) + shape)
         run = cls(x=x0 + dx * np.arange(nx), y=y0 + dy * np.arange(ny), dx=float(dx), dy=float(dy), z=z,
                   open_cells=open_cells, m=m, px=px, py=py, geo=geo,
-                  work=np.zeros((k2d.WORK_ROWS,) + shape), peaks=peaks, box=np.zeros(4, dtype=np.int64),
+                  work=work, peaks=peaks, box=np.zeros(4, dtype=np.int64),
                   par=par, ipar=ipar, law=law, series=np.ascontiguousarray(series), modes=modes,
                   density=float(density), threads=threads)
         run.geo_box = np.zeros(4, dtype=np.int64)
@@ -252,15 +303,6 @@ class Raster2D:
         if not lazy_geometry:
             run.ensure_geometry()
         # the release, written only on its bounding box
-        if thickness is None:
-            rj0, rj1, ri0, ri1 = 0, 0, 0, 0
-        else:
-            h_in = np.asarray(thickness, dtype=float)
-            if h_in.shape != z.shape:
-                h_in = np.broadcast_to(h_in, z.shape)
-            rj0, rj1, ri0, ri1, bad = g2d.nonzero_box(np.ascontiguousarray(h_in), open_cells)
-            if bad:
-                raise ValueError("thickness must be finite and >= 0")
         if rj1 > rj0:
             k2d._clip_box(rj0 + ng, rj1 - 1 + ng, ri0 + ng, ri1 - 1 + ng, run.box, ipar, shape[0], shape[1])
         else:
