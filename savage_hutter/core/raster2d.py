@@ -1339,17 +1339,29 @@ def _turn_row(lx, ly, fxm, fym, ux, uy, sx, sy, open_, planar, turn_x, turn_y, j
     +0.0 (every face's inflow is zero: `_same_slope`), which the common path of `_update_row` adds. A row
     function, called by `hold_and_update`: one compiled copy, one call per row."""
     j = max(j, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
+    jc = np.uint64(j)
+    # the count of the flags as they are, branch-free (vectorised); where the row has open cells not visited yet,
+    # their flags are set first (`_planar_flag`) and the row counted again (the loop with the calls and stores does
+    # not vectorise: it cost real terrain some 2.5 ns a cell of every row, most rows having no cell left to flag)
     bent = 0
-    for col in range(a, b):
-        i = max(col, 1)
-        flag = planar[j, i]
-        if flag == 0.0 and open_[j, i] != 0.0:
-            flag = _planar_flag(sx, sy, j, i)
-            planar[j, i] = flag
-        bent += 1 if flag == 2.0 and open_[j, i] != 0.0 else 0
+    unknown = 0
+    for k in range(b - a):
+        i = np.uint64(a + k)  # unsigned: no wrap-around test per access (see `_flux_row`)
+        flag = planar[jc, i]
+        is_open = open_[jc, i] != 0.0
+        unknown += 1 if (flag == 0.0) & is_open else 0
+        bent += 1 if (flag == 2.0) & is_open else 0
+    if unknown > 0:
+        bent = 0
+        for col in range(a, b):
+            i = max(col, 1)
+            flag = planar[j, i]
+            if flag == 0.0 and open_[j, i] != 0.0:
+                flag = _planar_flag(sx, sy, j, i)
+                planar[j, i] = flag
+            bent += 1 if flag == 2.0 and open_[j, i] != 0.0 else 0
     if bent == 0:
         return 0
-    jc = np.uint64(j)
     js = np.uint64(j - 1)
     jn = np.uint64(j + 1)
     for k in range(b - a):
