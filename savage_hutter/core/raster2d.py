@@ -1327,6 +1327,21 @@ def _planar_flag(sx, sy, j, i):
     return 1.0 if same else 2.0
 
 
+@njit(inline="always", cache=True, error_model="numpy")
+def _planar_counts(planar, open_, jc, a, b):
+    """(bent, unknown): the open cells a..b-1 of row jc with W_PLANAR 2 (a slope break) and 0 (not visited yet),
+    without branches."""
+    bent = 0
+    unknown = 0
+    for k in range(b - a):
+        i = np.uint64(a + k)  # unsigned: no wrap-around test per access (see `_flux_row`)
+        flag = planar[jc, i]
+        is_open = open_[jc, i] != 0.0
+        unknown += 1 if (flag == 0.0) & is_open else 0
+        bent += 1 if (flag == 2.0) & is_open else 0
+    return bent, unknown
+
+
 @njit(**KERNEL)
 def _turn_row(lx, ly, fxm, fym, ux, uy, sx, sy, open_, planar, turn_x, turn_y, j, a, b, rx, ry, chi):
     """The slope-break momentum (x, y) over w_b of the cells a..b-1 of row j in a stage, into turn_x / turn_y:
@@ -1340,26 +1355,16 @@ def _turn_row(lx, ly, fxm, fym, ux, uy, sx, sy, open_, planar, turn_x, turn_y, j
     function, called by `hold_and_update`: one compiled copy, one call per row."""
     j = max(j, 1)  # (>= 1 anyway: the max lets LLVM drop numba's wrap-around tests, see `_flux_row`)
     jc = np.uint64(j)
-    # the count of the flags as they are, branch-free (vectorised); where the row has open cells not visited yet,
-    # their flags are set first (`_planar_flag`) and the row counted again (the loop with the calls and stores does
-    # not vectorise: it cost real terrain some 2.5 ns a cell of every row, most rows having no cell left to flag)
-    bent = 0
-    unknown = 0
-    for k in range(b - a):
-        i = np.uint64(a + k)  # unsigned: no wrap-around test per access (see `_flux_row`)
-        flag = planar[jc, i]
-        is_open = open_[jc, i] != 0.0
-        unknown += 1 if (flag == 0.0) & is_open else 0
-        bent += 1 if (flag == 2.0) & is_open else 0
+    # the flags counted as they are (`_planar_counts`, vectorised); where the row has open cells not visited yet,
+    # their flags are set first (`_planar_flag`; that loop, with its calls and stores, does not vectorise: run on
+    # every row it cost real terrain some 2.5 ns a cell, most rows having no cell left to flag) and counted again
+    bent, unknown = _planar_counts(planar, open_, jc, a, b)
     if unknown > 0:
-        bent = 0
         for col in range(a, b):
             i = max(col, 1)
-            flag = planar[j, i]
-            if flag == 0.0 and open_[j, i] != 0.0:
-                flag = _planar_flag(sx, sy, j, i)
-                planar[j, i] = flag
-            bent += 1 if flag == 2.0 and open_[j, i] != 0.0 else 0
+            if planar[j, i] == 0.0 and open_[j, i] != 0.0:
+                planar[j, i] = _planar_flag(sx, sy, j, i)
+        bent, _ = _planar_counts(planar, open_, jc, a, b)
     if bent == 0:
         return 0
     js = np.uint64(j - 1)
@@ -1566,15 +1571,12 @@ def _held_row(m, px, py, geo, work, j, a, b, y_face, any_rest, dx, dy, kk, g, la
             s1 = still[j, i]
             s2 = still[jn, i_n]
             f = f_m[j, i]
-            against = _against(f, u_n[j, i], u_n[jn, i_n])
-            if s1 == MOVING and s2 == MOVING and not against:
-                lock[j, i] = 0.0
-                continue
-            if (s1 == MOVING) != (s2 == MOVING) and (not against or open_[j, i] == 0.0 or open_[jn, i_n] == 0.0):
-                # one cell moves, and f does not run against them both or a side is closed: `_hold_face` opens
-                # the face and keeps its fluxes whatever its criterion and driving, which are not computed (on
-                # real terrain most of the faces this loop visits: a flow's margins, beside cells no thicker
-                # than h_dry)
+            if (s1 == MOVING or s2 == MOVING) and (not _against(f, u_n[j, i], u_n[jn, i_n]) or open_[j, i] == 0.0
+                                                   or open_[jn, i_n] == 0.0):
+                # a cell moves, and f does not run against them both or (one cell moving: a moving cell is open)
+                # a side is closed: `_hold_face` opens the face and keeps its fluxes whatever its criterion and
+                # driving, which are not computed (with one moving cell, on real terrain most of the faces this
+                # loop visits: a flow's margins, beside cells no thicker than h_dry)
                 lock[j, i] = 0.0
                 continue
             if _dry_face(m, geo, j, i, jn, i_n, dry):

@@ -54,23 +54,25 @@ def small_pages(release_cells: int, grid_cells: int) -> bool:
     return release_cells < SMALL_PAGES_BELOW * grid_cells
 
 
+try:
+    from numpy._core import multiarray as _multiarray
+except ImportError:  # numpy < 2
+    from numpy.core import multiarray as _multiarray
+_SET_HUGEPAGE = getattr(_multiarray, "_set_madvise_hugepage", None)  # numpy's private switch; None if it has none
+
+
 @contextmanager
 def _page_size(small: bool):
     """Allocate numpy arrays inside the block without (small) or with numpy's huge-page advice (its process-wide
     setting, restored after; a no-op where this numpy has no such setting)."""
-    try:
-        from numpy._core import multiarray
-    except ImportError:  # numpy < 2
-        from numpy.core import multiarray
-    setter = getattr(multiarray, "_set_madvise_hugepage", None)
-    if setter is None:
+    if _SET_HUGEPAGE is None:
         yield
         return
-    previous = setter(not small)
+    previous = _SET_HUGEPAGE(not small)
     try:
         yield
     finally:
-        setter(previous)
+        _SET_HUGEPAGE(previous)
 
 
 def _inflow_series(spec) -> tuple[np.ndarray, int]:
