@@ -173,19 +173,28 @@ def test_sigint_keeps_frames_and_is_marked_failed(tmp_path):
     args = [sys.executable, "-m", "savage_hutter", "run", str(DEFAULT), "--output", str(out), "--quiet",
             "--set", "domain.cells=20000", "--set", "time.t_end=2000.0", "--set", "output.every=0.05",
             "--set", "output.plots=[]", "--set", "domain.x_max=5000.0"]
-    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.time() + 120
-    partial = None
-    while time.time() < deadline:
-        parts = list(tmp_path.glob(".long.nc.*.part"))
-        if parts and parts[0].stat().st_size > 1_200_000:
-            partial = parts[0]
-            break
-        time.sleep(0.2)
-    assert partial is not None, "the run never wrote frames"
-    assert not out.exists(), "the target must not exist before the run closes"
-    proc.send_signal(signal.SIGINT)
-    _, stderr = proc.communicate(timeout=60)
+    # SIGINT back to its default in the child: a shell without job control starts background jobs (a CI
+    # runner's, a test run put in the background) with SIGINT ignored, and a child inherits that, so Python
+    # would not turn the signal into KeyboardInterrupt and the run would go on (it did: 1 GB of frames)
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    try:
+        deadline = time.time() + 120
+        partial = None
+        while time.time() < deadline:
+            parts = list(tmp_path.glob(".long.nc.*.part"))
+            if parts and parts[0].stat().st_size > 1_200_000:
+                partial = parts[0]
+                break
+            time.sleep(0.2)
+        assert partial is not None, "the run never wrote frames"
+        assert not out.exists(), "the target must not exist before the run closes"
+        proc.send_signal(signal.SIGINT)
+        _, stderr = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:  # (a failed check must not leave the run writing frames)
+            proc.kill()
+            proc.communicate()
     assert proc.returncode == 1, stderr
     assert "Traceback" not in stderr
     with xr.open_dataset(out, decode_times=False) as ds:
