@@ -6,11 +6,12 @@
 Runs every reference scene below in a separate process per tree (PYTHONPATH = the tree, so each process imports
 that tree's savage_hutter), and compares the interior h, px, py, the peak fields (h_max, speed_max, arrival
 time), the time, the step count, the boundary budgets and the kinetic energy with np.array_equal (NaN equal to
-NaN). Exit status 1 on any difference.
+NaN), and the sign bits of the float fields. Exit status 1 on any difference.
 
 The scenes cover both orders, every friction law the 2D solver takes, every limiter, walls and closed cells,
 periodic edges, inflow edges (state and flux), curvature modes, the full box, the eager (non-lazy) geometry,
-threads 1 and 2 and the 2D hard cases (experiments/hard_cases/cases.toml, quick sizes, via the configs).
+threads 1 and 2, the 2D hard cases (experiments/hard_cases/cases.toml, quick sizes, via the configs) and the
+shipped avaKot scenario run to rest (real terrain: resting material, step faces, slope breaks).
 """
 from __future__ import annotations
 
@@ -137,9 +138,23 @@ def scene_bench(order=1, threads=1, wet=True, n=120):
     return bench2d.plane_scene(n, order, wet, threads=threads)
 
 
+def _avakot_config():
+    from savage_hutter.config import load_config
+
+    return load_config(Path(os.environ["BITCHECK_TREE"]) / "experiments" / "scenarios" / "avakot" / "config.toml")
+
+
+def scene_avakot():
+    """The shipped avaKot scenario (real terrain, resting material, slope breaks), from the tree's config; `child`
+    runs it to rest (its t_end and rest_fraction: 2614 steps, some 12 s)."""
+    from savage_hutter.runner import build_scene
+
+    return build_scene(_avakot_config())
+
+
 def scenes(quick=False):
-    """name -> (builder, kwargs, steps, chunks)."""
-    out = {}
+    """name -> (builder, kwargs, steps, chunks); steps None: run to the config's t_end (or rest) in one call."""
+    out = {"avakot_to_rest": (scene_avakot, {}, None, 1)}
     for order in (1, 2):
         for threads in (1, 2):
             out[f"bench_wet_o{order}_t{threads}"] = (scene_bench, dict(order=order, threads=threads), 30, 3)
@@ -228,7 +243,9 @@ def child(names, out_path, quick):
                 builder, kwargs, steps, chunks = table[name]
                 run = builder(**kwargs)
                 status = 0
-                for k in range(chunks):  # several calls: the chunked advance must give the same
+                if steps is None:
+                    status = run.advance(float(_avakot_config()["time"]["t_end"]))
+                for k in range(chunks if steps else 0):  # several calls: the chunked advance must give the same
                     status = run.advance(1e9, steps // chunks)
                 results[name] = snapshot(run, status)
             else:
@@ -272,7 +289,11 @@ def compare(a, b):
         return a == b, f"{a!s:.80} | {b!s:.80}"
     bad = []
     for key in a:
-        if not np.array_equal(a[key], b[key], equal_nan=np.asarray(a[key]).dtype.kind == "f"):
+        floats = np.asarray(a[key]).dtype.kind == "f"
+        same = np.array_equal(a[key], b[key], equal_nan=floats)
+        if same and floats:  # and the sign bits (-0.0 == +0.0 for array_equal)
+            same = np.array_equal(np.signbit(a[key]), np.signbit(b[key]))
+        if not same:
             x, y = np.asarray(a[key], float), np.asarray(b[key], float)
             diff = np.nanmax(np.abs(x - y)) if x.shape == y.shape else "shape"
             bad.append(f"{key} (max diff {diff})")
