@@ -8,9 +8,12 @@ and raises `RunFailed` (or re-raises KeyboardInterrupt).
 """
 from __future__ import annotations
 
+import signal
 import sys
 import tempfile
+import threading
 import time as _time
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -185,6 +188,45 @@ def _output_path(cfg: Config, output):
     return Path(scratch.name) / "run.nc", scratch, None
 
 
+class _Interrupt:
+    """Ctrl-C (SIGINT) during `_drive`, kept as a count: `check` raises KeyboardInterrupt once one came.
+
+    Python's default handler raises KeyboardInterrupt wherever the main thread is, and library code with a bare
+    `except:` swallows it there: netCDF4's writer has several on the path of every frame (`utils._find_dim`,
+    `_is_int`, `Variable.__getattr__` behind `hasattr`), so a run that spends much of its time writing frames
+    ignored a Ctrl-C now and then and ran on (tests/test_cli.py's SIGINT test hung so on a CI run). Counted
+    here, the interrupt takes effect at the next chunk or frame whatever caught it; a second Ctrl-C also raises
+    at once, as before."""
+
+    def __init__(self):
+        self.count = 0
+
+    def handler(self, signum, frame):
+        self.count += 1
+        if self.count > 1:
+            raise KeyboardInterrupt
+
+    def check(self):
+        if self.count:
+            raise KeyboardInterrupt
+
+
+@contextmanager
+def _counted_sigint():
+    """An `_Interrupt` whose handler serves SIGINT inside the block, where Python's default handler is the current
+    one and this is the main thread (else, a handler of the caller's or SIGINT ignored, nothing changes)."""
+    interrupt = _Interrupt()
+    ours = (threading.current_thread() is threading.main_thread()
+            and signal.getsignal(signal.SIGINT) is signal.default_int_handler)
+    if ours:
+        signal.signal(signal.SIGINT, interrupt.handler)
+    try:
+        yield interrupt
+    finally:
+        if ours:
+            signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
 def _drive(sim, cfg: Config, cells: int, quiet: bool, frame, writer, at_rest: int | None = None):
     """Advance `sim` through the frame times, calling `frame()` at each; chunks of ~3 M cell-updates keep the
     progress bar and Ctrl-C responsive. Returns (failure text or None, interrupted, wall time in s).
@@ -199,21 +241,24 @@ def _drive(sim, cfg: Config, cells: int, quiet: bool, frame, writer, at_rest: in
     interrupted = False
     wall0 = _time.perf_counter()
     try:
-        for t_frame in frame_times(cfg["output"], t_end):
-            code = kernels.STATUS_OK
-            while sim.time < t_frame:
-                before = sim.time
-                code = sim.advance(float(t_frame), min(chunk, max_steps - sim.steps))
-                if bar is not None:
-                    bar.update(sim.time - before)
-                failure = _failure(code, sim, max_steps)
-                if failure or code == at_rest:
+        with _counted_sigint() as interrupt:
+            for t_frame in frame_times(cfg["output"], t_end):
+                code = kernels.STATUS_OK
+                while sim.time < t_frame:
+                    before = sim.time
+                    code = sim.advance(float(t_frame), min(chunk, max_steps - sim.steps))
+                    if bar is not None:
+                        bar.update(sim.time - before)
+                    interrupt.check()
+                    failure = _failure(code, sim, max_steps)
+                    if failure or code == at_rest:
+                        break
+                if failure:
                     break
-            if failure:
-                break
-            frame()
-            if code == at_rest:
-                break
+                frame()
+                interrupt.check()
+                if code == at_rest:
+                    break
     except KeyboardInterrupt:
         interrupted = True
         failure = f"failed: interrupted at t = {sim.time:.6g} s after {sim.steps} steps"

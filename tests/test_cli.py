@@ -1,6 +1,7 @@
 """The command line and the run API: exit codes, one-line errors, failed runs (issue 2, items 6 and 7)."""
 from __future__ import annotations
 
+import os
 import signal
 import subprocess
 import sys
@@ -202,6 +203,45 @@ def test_sigint_keeps_frames_and_is_marked_failed(tmp_path):
         assert ds.sizes["time"] >= 2
         assert np.all(np.isfinite(ds["h"].values))
     assert not list(tmp_path.glob("*.part"))
+
+
+def test_sigint_that_a_library_swallows_still_stops_the_run(tmp_path, monkeypatch):
+    # Python raises KeyboardInterrupt wherever the main thread is; netCDF4's writer code has bare `except:` clauses
+    # on the path of every frame, which swallowed a Ctrl-C now and then (the run went on). A Ctrl-C that lands in
+    # such code must still stop the run at the next chunk or frame, with the frames so far kept.
+    from savage_hutter.output import FieldWriter
+
+    monkeypatch.chdir(tmp_path)
+    cfg = _toml(BASE_TEXT)
+    cfg["domain"]["cells"] = 70
+    cfg["time"]["t_end"] = 50.0
+    cfg["output"] = {"every": 0.5, "path": str(tmp_path / "swallowed.nc")}
+    write_frame = FieldWriter.write_frame
+    frames = []
+
+    def write_and_swallow(self, t, **fields):
+        write_frame(self, t, **fields)
+        frames.append(t)
+        if len(frames) == 3:
+            try:  # as netCDF4's `except:` does
+                os.kill(os.getpid(), signal.SIGINT)
+                time.sleep(0.05)
+            except BaseException:  # noqa: BLE001
+                pass
+
+    monkeypatch.setattr(FieldWriter, "write_frame", write_and_swallow)
+    # Python's handler, whatever this test process was started with (a background job starts with SIGINT ignored)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            savage_hutter.run(cfg)
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # the run's handler is gone again
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert len(frames) == 3, frames
+    with xr.open_dataset(tmp_path / "swallowed.nc", decode_times=False) as ds:
+        assert ds.attrs["status"].startswith("failed: interrupted")
+        assert ds.sizes["time"] == 3
 
 
 def test_existing_output_is_replaced_atomically(tmp_path):
