@@ -14,6 +14,7 @@ import numba
 import numpy as np
 import pytest
 
+from savage_hutter.core import raster2d as kernels
 from savage_hutter.grids.raster2d import Raster2D
 from raster2d_helpers import OUTFLOW, WALLS, centred_grid, tilted_plane
 
@@ -286,6 +287,24 @@ def test_update_row_paths_give_the_bits_of_the_general_code(bent_row):
     assert kinds["margin"] > 1000 and kinds["clamped"] > 50, kinds
 
 
+@numba.njit
+def _held_row_of_kernels(m, px, py, geo, work, j, a, b, y_face, any_rest, dx, dy, kk, g, law, params, dry, chi):
+    """`_held_row` with y_face the literal that `hold_and_update` passes, so that the test runs (and CI compiles)
+    the kernels' own overloads, not a plain-bool one of its own."""
+    if y_face:
+        kernels._held_row(m, px, py, geo, work, j, a, b, True, any_rest, dx, dy, kk, g, law, params, dry, chi)
+    else:
+        kernels._held_row(m, px, py, geo, work, j, a, b, False, any_rest, dx, dy, kk, g, law, params, dry, chi)
+
+
+@numba.njit
+def _face_criterion_of_kernels(m, geo, j, i, y_face, dx, dy, kk, g, law, params, dry):
+    """`_face_criterion` with y_face a literal, as the kernels call it (see `_held_row_of_kernels`)."""
+    if y_face:
+        return kernels._face_criterion(m, geo, j, i, True, dx, dy, kk, g, law, params, dry)
+    return kernels._face_criterion(m, geo, j, i, False, dx, dy, kk, g, law, params, dry)
+
+
 @pytest.mark.parametrize("y_face", [False, True])
 @pytest.mark.parametrize("any_rest", [False, True])
 def test_held_row_gives_the_locks_and_fluxes_of_the_per_face_rule(y_face, any_rest):
@@ -351,14 +370,14 @@ def test_held_row_gives_the_locks_and_fluxes_of_the_per_face_rule(y_face, any_re
             if any_rest and k._beside_rest(m, px, py, geo, j, i, jn, i_n, dry):
                 crit, dn = work[crit_plane, j, i], work[drive_plane, j, i]
             else:
-                crit, dn = k._face_criterion(m, geo, j, i, y_face, dx, dy, kk, g, COULOMB, params, dry)
+                crit, dn = _face_criterion_of_kernels(m, geo, j, i, y_face, dx, dy, kk, g, COULOMB, params, dry)
             result = k._hold_face(crit, dn, s1, s2, open_[j, i], open_[jn, i_n], p_n[j, i], p_n[jn, i_n], u_n[j, i],
                                   u_n[jn, i_n], u_t[j, i], u_t[jn, i_n], f, f_n[j, i], f_t[j, i], chi)
             lock[j, i], f_m[j, i], f_n[j, i], f_t[j, i] = result
             one_moving = (s1 == k.MOVING) != (s2 == k.MOVING)
             skipped += int(one_moving and (not against or open_[j, i] == 0.0 or open_[jn, i_n] == 0.0))
             changed += int(one_moving and result[1] != f)
-        k._held_row(m, px, py, geo, work, j, a, b, y_face, any_rest, dx, dy, kk, g, COULOMB, params, dry, chi)
+        _held_row_of_kernels(m, px, py, geo, work, j, a, b, y_face, any_rest, dx, dy, kk, g, COULOMB, params, dry, chi)
         for plane in (lock_plane, fm_plane, fn_plane, ft_plane):
             np.testing.assert_array_equal(work[plane], expected[plane], err_msg=f"trial {trial}, plane {plane}")
     # faces whose criterion the loop skips, and faces with one moving cell whose flux the rule replaces
