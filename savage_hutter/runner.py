@@ -13,7 +13,6 @@ import sys
 import tempfile
 import threading
 import time as _time
-from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -188,20 +187,22 @@ def _output_path(cfg: Config, output):
     return Path(scratch.name) / "run.nc", scratch, None
 
 
-class _Interrupt:
+class _CountedSigint:
     """Ctrl-C (SIGINT) during `_drive`, kept as a count: `check` raises KeyboardInterrupt once one came.
 
     Python's default handler raises KeyboardInterrupt wherever the main thread is, and library code with a bare
     `except:` swallows it there: netCDF4's writer has several on the path of every frame (`utils._find_dim`,
     `_is_int`, `Variable.__getattr__` behind `hasattr`), so a run that spends much of its time writing frames
-    ignored a Ctrl-C now and then and ran on (tests/test_cli.py's SIGINT test hung so on a CI run). Counted
-    here, the interrupt takes effect at the next chunk or frame whatever caught it; a second Ctrl-C also raises
-    at once, as before."""
+    ignored a Ctrl-C now and then and ran on. Counted here, the interrupt takes effect at the next chunk or frame
+    whatever caught it; a second Ctrl-C also raises at once, as before. As a context manager it serves SIGINT
+    inside the block only where Python's default handler is the current one and this is the main thread (a
+    caller's own handler, or SIGINT ignored, is left alone)."""
 
     def __init__(self):
         self.count = 0
+        self.installed = False
 
-    def handler(self, signum, frame):
+    def _handler(self, signum, frame):
         self.count += 1
         if self.count > 1:
             raise KeyboardInterrupt
@@ -210,21 +211,17 @@ class _Interrupt:
         if self.count:
             raise KeyboardInterrupt
 
+    def __enter__(self):
+        self.installed = (threading.current_thread() is threading.main_thread()
+                          and signal.getsignal(signal.SIGINT) is signal.default_int_handler)
+        if self.installed:
+            signal.signal(signal.SIGINT, self._handler)
+        return self
 
-@contextmanager
-def _counted_sigint():
-    """An `_Interrupt` whose handler serves SIGINT inside the block, where Python's default handler is the current
-    one and this is the main thread (else, a handler of the caller's or SIGINT ignored, nothing changes)."""
-    interrupt = _Interrupt()
-    ours = (threading.current_thread() is threading.main_thread()
-            and signal.getsignal(signal.SIGINT) is signal.default_int_handler)
-    if ours:
-        signal.signal(signal.SIGINT, interrupt.handler)
-    try:
-        yield interrupt
-    finally:
-        if ours:
+    def __exit__(self, *exc):
+        if self.installed:
             signal.signal(signal.SIGINT, signal.default_int_handler)
+        return False
 
 
 def _drive(sim, cfg: Config, cells: int, quiet: bool, frame, writer, at_rest: int | None = None):
@@ -241,7 +238,7 @@ def _drive(sim, cfg: Config, cells: int, quiet: bool, frame, writer, at_rest: in
     interrupted = False
     wall0 = _time.perf_counter()
     try:
-        with _counted_sigint() as interrupt:
+        with _CountedSigint() as interrupt:
             for t_frame in frame_times(cfg["output"], t_end):
                 code = kernels.STATUS_OK
                 while sim.time < t_frame:

@@ -245,8 +245,9 @@ def child(names, out_path, quick):
                 status = 0
                 if steps is None:
                     status = run.advance(float(_avakot_config()["time"]["t_end"]))
-                for k in range(chunks if steps else 0):  # several calls: the chunked advance must give the same
-                    status = run.advance(1e9, steps // chunks)
+                else:
+                    for k in range(chunks):  # several calls: the chunked advance must give the same
+                        status = run.advance(1e9, steps // chunks)
                 results[name] = snapshot(run, status)
             else:
                 case, order = hard[name]
