@@ -40,6 +40,11 @@ switched on at run time by work[_W_FLAG, 0] (`set_viscosity`); an inviscid run t
 unchanged. A held pile keeps q = 0 bit for bit (no viscous stress across locked interfaces, and a resting
 cell dragged by a moving neighbour is still held while the drag stays below its static stress).
 
+Dry cells cost nothing: each step computes only the window of cells around the wet ones (`_window`: the cells
+with h != 0 or q != 0 and three dry cells on each side), whose result is that of the whole chute bit for bit
+(`set_every_cell`, tests/test_core_window.py); the 200 000-cell chute with a 1 % release ran 48x faster
+(BENCHMARKS.md, 1D throughput).
+
 Positivity: h >= 0 under CFL <= 1/2 at both orders; a stage that still produces h < 0 (beyond round-off)
 is rejected and the step is retried with half the time step. Velocities in films thinner than the dry
 threshold are desingularised (`reconstruction.film_velocity`).
@@ -69,7 +74,8 @@ STATUS_NEGATIVE = 3
 (_W_H1, _W_Q1, _W_H2, _W_Q2, _W_FH, _W_FQL, _W_FQR, _W_SRC, _W_HFL, _W_HFR, _W_UFL, _W_UFR, _W_BFL, _W_BFR,
  _W_LOCK) = range(15)
 # depth-averaged viscosity (core/viscosity.py): nu per cell and the run-time flag (element 0 of _W_FLAG is 1.0
-# when some nu > 0), both set by `set_viscosity`; the stage's predicted momentum and source thickness; scratch
+# when some nu > 0), both set by `set_viscosity`; the stage's predicted momentum and source thickness; scratch.
+# Element 1 of _W_FLAG: compute every cell (`set_every_cell`).
 _W_NU, _W_FLAG, _W_QT, _W_HT, _W_AF, _W_CP, _W_DP, _W_VU, _W_VZ = range(15, 24)
 # the at-rest logic: driving acceleration across each interface, and which cells are still
 _W_DRV, _W_STILL, _W_OK = range(24, 27)
@@ -97,14 +103,14 @@ def _earth_pressure(u_left, u_right, h_left, h_right, k_active, k_passive, passi
 
 @njit(**NO_NRT)
 def interface_fluxes(h, q, bed, g_cos_face, g_cos, shape_factor, k_active, k_passive, passive_thickness,
-                     limiter, dry, work):
-    """Fluxes through every interface of the interior cells; returns the largest wave speed.
+                     limiter, dry, work, lo, hi):
+    """Fluxes through the interfaces of the computed cells lo..hi-1 (`_window`; NG..n-NG-1 is every interior cell),
+    from i = lo-1/2 to hi-1/2; returns the largest wave speed.
 
     work[_W_FH, i] is the mass flux at i+1/2, work[_W_FQL, i] and work[_W_FQR, i] the momentum fluxes seen
     by the cells left and right of it (they differ by the hydrostatic-reconstruction corrections), and
     work[_W_SRC, i] the centred bed source of cell i (second order only).
     """
-    n = h.shape[0]
     face_h_left = work[_W_HFL]
     face_h_right = work[_W_HFR]
     face_u_left = work[_W_UFL]
@@ -119,8 +125,8 @@ def interface_fluxes(h, q, bed, g_cos_face, g_cos, shape_factor, k_active, k_pas
     press_r = work[_W_PQR]
     adv_l = work[_W_AQL]
     adv_r = work[_W_AQR]
-    # face values of every cell NG-1 .. n-NG: MUSCL on the Riemann invariants u -+ 2c and on b
-    for i in range(NG - 1, n - NG + 1):
+    # face values of the cells lo-1 .. hi: MUSCL on the Riemann invariants u -+ 2c and on b
+    for i in range(lo - 1, hi + 1):
         h_c = h[i]
         u_c = film_velocity(h_c, q[i], dry)
         if limiter == LIMITER_NONE or h_c <= dry or h[i - 1] <= dry or h[i + 1] <= dry:
@@ -154,7 +160,7 @@ def interface_fluxes(h, q, bed, g_cos_face, g_cos, shape_factor, k_active, k_pas
         face_b_left[i] = bed[i] - 0.5 * s_b
         source[i] = -g_cos[i] * 0.5 * (face_h_left[i] + face_h_right[i]) * s_b
     max_speed = 0.0
-    for i in range(NG - 1, n - NG):
+    for i in range(lo - 1, hi):
         j = i + 1
         h_l = face_h_right[i]
         b_l = face_b_right[i]
@@ -183,8 +189,9 @@ def interface_fluxes(h, q, bed, g_cos_face, g_cos, shape_factor, k_active, k_pas
 
 @njit(**NO_NRT)
 def lock_interfaces(h, q, bed, g_sin, g_cos_face, dx, dt, law, params, dry, bc_left, bc_right, locked, drive,
-                    still, criterion, fresh_stage, tracer, hold):
-    """Mark the interfaces across which friction holds the material (locked[i] is interface i+1/2).
+                    still, criterion, fresh_stage, tracer, hold, lo, hi):
+    """Mark the interfaces across which friction holds the material (locked[i] is interface i+1/2), those of the
+    computed cells lo..hi-1 (`_window`: the still flags of a boundary's ghosts are set where the window reaches it).
 
     The driving acceleration across an interface is D = g sin(theta) - g cos(theta) (eta_R - eta_L)/dx with
     eta = h + b. The static criterion holds there when |D| does not exceed the static stress per unit mass,
@@ -208,7 +215,7 @@ def lock_interfaces(h, q, bed, g_sin, g_cos_face, dx, dt, law, params, dry, bc_l
     call of the law: at an interface from the mean A of its two cells and the face thickness.
     """
     n = h.shape[0]
-    for i in range(NG - 1, n - NG):
+    for i in range(lo - 1, hi):
         h_face = 0.5 * (h[i] + h[i + 1])
         drive[i] = 0.5 * (g_sin[i] + g_sin[i + 1]) - g_cos_face[i] * (h[i + 1] + bed[i + 1] - h[i] - bed[i]) / dx
         if (h[i] <= dry and h[i + 1] <= dry) or h_face <= 0.0:
@@ -224,9 +231,9 @@ def lock_interfaces(h, q, bed, g_sin, g_cos_face, dx, dt, law, params, dry, bc_l
         else:
             ok = abs(drive[i]) <= limit
         locked[i] = 1.0 if ok else 0.0
-    for i in range(NG - 1, n - NG):
+    for i in range(lo - 1, hi):
         criterion[i] = locked[i]
-    for i in range(NG, n - NG):
+    for i in range(lo, hi):
         hold[i] = 0.0
         if h[i] <= dry:
             still[i] = 1.0
@@ -250,28 +257,32 @@ def lock_interfaces(h, q, bed, g_sin, g_cos_face, dx, dt, law, params, dry, bc_l
             still[i] = 1.0 if abs(q[i] + dt * h[i] * d_cell) <= dt * stress else 0.0
         if still[i] != 0.0:
             hold[i] = 1.0 if abs(d_cell) * h[i] <= static_stress(law, params, h[i], g_n) else 0.0
+    # (a window that reaches a boundary holds at least NG cells, and periodic edges compute every cell: `_window`)
     for k in range(NG):
-        if bc_left == BC_PERIODIC:
-            still[NG - 1 - k] = still[n - NG - 1 - k]
-        elif bc_left == BC_INFLOW:
-            still[NG - 1 - k] = 1.0 if q[NG - 1 - k] == 0.0 else 0.0
-        else:
-            still[NG - 1 - k] = still[NG + k]
-        if bc_right == BC_PERIODIC:
-            still[n - NG + k] = still[NG + k]
-        elif bc_right == BC_INFLOW:
-            still[n - NG + k] = 1.0 if q[n - NG + k] == 0.0 else 0.0
-        else:
-            still[n - NG + k] = still[n - NG - 1 - k]
-    for i in range(NG - 1, n - NG):
+        if lo == NG:
+            if bc_left == BC_PERIODIC:
+                still[NG - 1 - k] = still[n - NG - 1 - k]
+            elif bc_left == BC_INFLOW:
+                still[NG - 1 - k] = 1.0 if q[NG - 1 - k] == 0.0 else 0.0
+            else:
+                still[NG - 1 - k] = still[NG + k]
+        if hi == n - NG:
+            if bc_right == BC_PERIODIC:
+                still[n - NG + k] = still[NG + k]
+            elif bc_right == BC_INFLOW:
+                still[n - NG + k] = 1.0 if q[n - NG + k] == 0.0 else 0.0
+            else:
+                still[n - NG + k] = still[n - NG - 1 - k]
+    for i in range(lo - 1, hi):
         if still[i] == 0.0 or still[i + 1] == 0.0:
             locked[i] = 0.0
 
 
 @njit(**NO_NRT)
 def stage_update(h_a, q_a, h_b, q_b, w_a, w_b, dt, dx, bed, g_sin, g_cos, g_cos_face, curvature, law, params,
-                 dry, source_level, bc_left, bc_right, work, h_out, q_out):
-    """One stage  U_out = w_a U_a + w_b (U_b + dt L(U_b))  with the implicit friction step.
+                 dry, source_level, bc_left, bc_right, work, h_out, q_out, lo, hi):
+    """One stage  U_out = w_a U_a + w_b (U_b + dt L(U_b))  with the implicit friction step, on the computed cells
+    lo..hi-1 (`_window`).
 
     Gravity and friction act on the same thickness h_s = h_b + source_level (h_stage - h_b): the stage's
     updated thickness (source_level = 1) or its starting one (0). Uses the fluxes of `interface_fluxes(U_b)`
@@ -289,7 +300,7 @@ def stage_update(h_a, q_a, h_b, q_b, w_a, w_b, dt, dx, bed, g_sin, g_cos, g_cos_
     ratio = dt / dx
     tracer = work[_W_TB]
     lock_interfaces(h_b, q_b, bed, g_sin, g_cos_face, dx, dt, law, params, dry, bc_left, bc_right, locked,
-                    work[_W_DRV], work[_W_STILL], work[_W_OK], w_a == 0.0, tracer, work[_W_HOLD])
+                    work[_W_DRV], work[_W_STILL], work[_W_OK], w_a == 0.0, tracer, work[_W_HOLD], lo, hi)
     # Flow into material that friction holds. Across an interface where one side is still and the other moves,
     # and friction holds the still side (the static criterion holds at the interface, or the still cell is
     # held as a whole: |D_cell| h <= tau_s, `hold`), the flux is the upwind flux of the moving side alone:
@@ -307,7 +318,7 @@ def stage_update(h_a, q_a, h_b, q_b, w_a, w_b, dt, dx, bed, g_sin, g_cos, g_cos_
     criterion = work[_W_OK]
     hold = work[_W_HOLD]
     drive = work[_W_DRV]
-    for i in range(NG - 1, n - NG):
+    for i in range(lo - 1, hi):
         if locked[i] != 0.0:
             continue
         if still[i] != 0.0 and still[i + 1] != 0.0 and w_a == 0.0:
@@ -331,7 +342,7 @@ def stage_update(h_a, q_a, h_b, q_b, w_a, w_b, dt, dx, bed, g_sin, g_cos, g_cos_
         # upwind: the donor cell's A on the side the mass comes from. Output: h A of the stage in h_a's row.
         tracer_a = work[_W_TA]
         ha_out = work[_W_TH1] if w_a == 0.0 else work[_W_TH2]
-        for i in range(NG, n - NG):
+        for i in range(lo, hi):
             f_left = 0.0 if locked[i - 1] != 0.0 else flux_h[i - 1]
             f_right = 0.0 if locked[i] != 0.0 else flux_h[i]
             a_left = tracer[i - 1] if f_left > 0.0 else tracer[i]
@@ -341,7 +352,7 @@ def stage_update(h_a, q_a, h_b, q_b, w_a, w_b, dt, dx, bed, g_sin, g_cos, g_cos_
     viscous = work[_W_FLAG, 0] != 0.0
     q_pred = work[_W_QT]
     h_pred = work[_W_HT]
-    for i in range(NG, n - NG):
+    for i in range(lo, hi):
         f_left = 0.0 if locked[i - 1] != 0.0 else flux_h[i - 1]
         f_right = 0.0 if locked[i] != 0.0 else flux_h[i]
         h_stage = h_b[i] - ratio * (f_right - f_left)
@@ -412,6 +423,61 @@ def _finish_viscous(h_b, q_b, w_b, dt, g_cos, curvature, law, params, dry, locke
     return bad
 
 
+# dry cells kept on each side of the wet cells in the computed window (`_window`): mass crosses at most one cell
+# per stage (CFL <= 1), so two stages leave the outer cell dry, and its neighbours' face values are those of a
+# dry cell
+WINDOW_HALO = 3
+
+
+@njit(**NO_NRT)
+def _wet_extent(h, q, lo, hi):
+    """(first, last): the first and last of the cells lo..hi-1 with h != 0 or q != 0, or (-1, -1)."""
+    first = -1
+    for i in range(lo, hi):
+        if h[i] != 0.0 or q[i] != 0.0:
+            first = i
+            break
+    if first < 0:
+        return -1, -1
+    last = first
+    for i in range(hi - 1, first, -1):
+        if h[i] != 0.0 or q[i] != 0.0:
+            last = i
+            break
+    return first, last
+
+
+@njit(**NO_NRT)
+def _window(first, last, n, full, inflow_left, inflow_right):
+    """(lo, hi): the cells a step computes, lo..hi-1 of the interior NG..n-NG-1, for a state whose cells other
+    than first..last are dry (h = 0, q = 0 exactly; first = -1 when every cell is): the wet cells and WINDOW_HALO
+    dry cells on each side. Every other cell would keep h = 0 and q = 0 bit for bit, with no flux across its
+    faces and no wave speed, so the step costs nothing there (issue 8: dry cells cost nothing). The window reaches
+    a boundary when it comes within 2 NG cells of it and at an inflow boundary (whose ghosts may become wet
+    within the step); it holds at least 2 NG cells, so that the ghosts' still flags copy computed cells; `full`
+    (periodic edges, the order-parameter law's A, which relaxes in dry cells too, viscosity's implicit solve)
+    computes every interior cell."""
+    lo = NG
+    hi = n - NG
+    if full:
+        return lo, hi
+    if first >= 0:
+        lo = max(first - WINDOW_HALO, NG)
+        hi = min(last + 1 + WINDOW_HALO, n - NG)
+    else:
+        hi = NG
+    if inflow_left or lo < 3 * NG:
+        lo = NG
+    if inflow_right or hi > n - 3 * NG:
+        hi = n - NG
+    if hi - lo < 2 * NG:
+        if lo == NG:
+            hi = min(NG + 2 * NG, n - NG)
+        else:
+            lo = max(hi - 2 * NG, NG)
+    return lo, hi
+
+
 @njit(cache=True, error_model="numpy")
 def advance(h, q, bed, g_sin, g_cos, g_cos_face, curvature, dx, time, t_stop, max_steps,
             order, limiter, cfl, dry, source_level, shape_factor, k_active, k_passive, passive_thickness, law,
@@ -425,6 +491,8 @@ def advance(h, q, bed, g_sin, g_cos, g_cos_face, curvature, dx, time, t_stop, ma
     The CFL-adaptive step dt = cfl dx / max wave speed is cut so that the run lands exactly on t_stop.
     h_max and speed_max are updated after every accepted step; budget[0] accumulates the mass that
     entered through the left boundary and budget[1] the mass that left through the right one.
+    Each step computes the window of `_window` around the wet cells (every cell with periodic edges, the
+    order-parameter law or viscosity).
     Returns (time, steps taken, status, last dt).
     """
     n = h.shape[0]
@@ -442,13 +510,17 @@ def advance(h, q, bed, g_sin, g_cos, g_cos_face, curvature, dx, time, t_stop, ma
     tracer_b = work[_W_TB]
     if carry:
         fill_tracer_ghosts(tracer, bc_left, bc_right, params[op_law.P_INFLOW])
+    full = (carry or work[_W_FLAG, 0] != 0.0 or work[_W_FLAG, 1] != 0.0 or bc_left == BC_PERIODIC
+            or bc_right == BC_PERIODIC)
+    wet_first, wet_last = _wet_extent(h, q, NG, n - NG)
     while time < t_stop:
         if steps >= max_steps:
             return time, steps, STATUS_STEP_LIMIT, dt
         fill_ghosts(h, q, bc_left, bc_right, series_left, mode_left, series_right, mode_right,
                     time, g_cos, pressure_ghost, dry)
+        lo, hi = _window(wet_first, wet_last, n, full, bc_left == BC_INFLOW, bc_right == BC_INFLOW)
         speed = interface_fluxes(h, q, bed, g_cos_face, g_cos, shape_factor, k_active, k_passive,
-                                 passive_thickness, limiter if order == 2 else LIMITER_NONE, dry, work)
+                                 passive_thickness, limiter if order == 2 else LIMITER_NONE, dry, work, lo, hi)
         if speed > 0.0:
             dt = cfl * dx / speed
         else:
@@ -467,27 +539,38 @@ def advance(h, q, bed, g_sin, g_cos, g_cos_face, curvature, dx, time, t_stop, ma
                 fill_ghosts(h, q, bc_left, bc_right, series_left, mode_left, series_right, mode_right,
                             time, g_cos, pressure_ghost, dry)
                 interface_fluxes(h, q, bed, g_cos_face, g_cos, shape_factor, k_active, k_passive,
-                                 passive_thickness, limiter if order == 2 else LIMITER_NONE, dry, work)
+                                 passive_thickness, limiter if order == 2 else LIMITER_NONE, dry, work, lo, hi)
             weight = 1.0 if order == 1 else 0.5
             if carry:
                 for i in range(n):
                     tracer_b[i] = tracer[i]
             bad = stage_update(h, q, h, q, 0.0, 1.0, dt, dx, bed, g_sin, g_cos, g_cos_face, curvature, law,
-                               params, dry, source_level, bc_left, bc_right, work, h1, q1)
-            flow_in = weight * (0.0 if locked[NG - 1] != 0.0 else flux_h[NG - 1])
-            flow_out = weight * (0.0 if locked[n - NG - 1] != 0.0 else flux_h[n - NG - 1])
+                               params, dry, source_level, bc_left, bc_right, work, h1, q1, lo, hi)
+            # (outside the window no mass crosses a boundary face: its cells are dry)
+            open_in = lo == NG
+            open_out = hi == n - NG
+            flow_in = weight * (0.0 if not open_in or locked[NG - 1] != 0.0 else flux_h[NG - 1])
+            flow_out = weight * (0.0 if not open_out or locked[n - NG - 1] != 0.0 else flux_h[n - NG - 1])
             if bad == 0 and order == 2:
+                # the second stage reads the first stage's state two cells beyond the window: dry, as the whole
+                # step would have computed it (the stage rows hold older values there)
+                for i in range(max(lo - 2, NG), lo):
+                    h1[i] = 0.0
+                    q1[i] = 0.0
+                for i in range(hi, min(hi + 2, n - NG)):
+                    h1[i] = 0.0
+                    q1[i] = 0.0
                 fill_ghosts(h1, q1, bc_left, bc_right, series_left, mode_left, series_right, mode_right,
                             time + dt, g_cos, pressure_ghost, dry)
                 if carry:
                     tracer_from_mass(h1, work[_W_TH1], tracer, h, tracer_b, dry)
                     fill_tracer_ghosts(tracer_b, bc_left, bc_right, params[op_law.P_INFLOW])
                 interface_fluxes(h1, q1, bed, g_cos_face, g_cos, shape_factor, k_active, k_passive,
-                                 passive_thickness, limiter, dry, work)
+                                 passive_thickness, limiter, dry, work, lo, hi)
                 bad = stage_update(h, q, h1, q1, 0.5, 0.5, dt, dx, bed, g_sin, g_cos, g_cos_face, curvature,
-                                   law, params, dry, source_level, bc_left, bc_right, work, h2, q2)
-                flow_in += 0.5 * (0.0 if locked[NG - 1] != 0.0 else flux_h[NG - 1])
-                flow_out += 0.5 * (0.0 if locked[n - NG - 1] != 0.0 else flux_h[n - NG - 1])
+                                   law, params, dry, source_level, bc_left, bc_right, work, h2, q2, lo, hi)
+                flow_in += 0.5 * (0.0 if not open_in or locked[NG - 1] != 0.0 else flux_h[NG - 1])
+                flow_out += 0.5 * (0.0 if not open_out or locked[n - NG - 1] != 0.0 else flux_h[n - NG - 1])
             if bad == 0:
                 status = STATUS_OK
                 break
@@ -509,7 +592,7 @@ def advance(h, q, bed, g_sin, g_cos, g_cos_face, curvature, dx, time, t_stop, ma
                         time + dt, g_cos, pressure_ghost, dry)
             relax_tracer(h_new, bed, g_sin, g_cos, g_cos_face, dx, dt, params, dry, tracer)
             fill_tracer_ghosts(tracer, bc_left, bc_right, params[op_law.P_INFLOW])
-        for i in range(NG, n - NG):
+        for i in range(lo, hi):
             h[i] = h_new[i]
             q[i] = q_new[i]
             if h[i] > h_max[i]:
@@ -517,6 +600,7 @@ def advance(h, q, bed, g_sin, g_cos, g_cos_face, curvature, dx, time, t_stop, ma
             speed_i = abs(film_velocity(h[i], q[i], dry))
             if speed_i > speed_max[i]:
                 speed_max[i] = speed_i
+        wet_first, wet_last = _wet_extent(h, q, lo, hi)
         budget[0] += dt * flow_in
         budget[1] += dt * flow_out
         steps += 1
@@ -596,5 +680,10 @@ def set_viscosity(work: np.ndarray, nu: np.ndarray) -> None:
     if not np.all(np.isfinite(nu)) or np.any(nu < 0):
         raise ValueError("nu must be finite and >= 0")
     work[_W_NU] = nu
-    work[_W_FLAG] = 0.0
     work[_W_FLAG, 0] = 1.0 if np.any(nu > 0) else 0.0
+
+
+def set_every_cell(work: np.ndarray, on: bool) -> None:
+    """Make `advance` compute every interior cell in each step (on) instead of the window around the wet cells
+    (`_window`, the default), which gives the same bits: a check of the window (tests/test_core_window.py)."""
+    work[_W_FLAG, 1] = 1.0 if on else 0.0
