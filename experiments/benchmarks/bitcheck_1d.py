@@ -41,8 +41,9 @@ def _dam(order, initial=None, boundary=None, law=None, cells=4000, t_end=20.0, *
 
 
 def synthetic_scenes() -> dict:
-    """The throughput benchmark's scenes (experiments/benchmarks/run.py) and small variations: both orders, walls,
-    a release that leaves through an outflow edge, a small box far from the edges."""
+    """The throughput benchmark's scenes (experiments/benchmarks/run.py) and small variations: both orders, every
+    limiter, walls, a release that leaves through an outflow edge, a small box far from the edges, ramped
+    inflows."""
     scenes = {}
     for order in (1, 2):
         scenes[f"dam_break_o{order}"] = _dam(order)
@@ -54,6 +55,11 @@ def synthetic_scenes() -> dict:
         scenes[f"leaves_o{order}"] = _dam(order, {"shape": "box", "x_start": 1200.0, "x_end": 1390.0,
                                                   "thickness": 5.0}, t_end=30.0)
         scenes[f"stage_start_o{order}"] = _dam(order, source_thickness="stage_start")
+        if order == 2:
+            for limiter in ("van_leer", "mc"):
+                scenes[f"dam_break_o2_{limiter}"] = _dam(order, limiter=limiter)
+                scenes[f"walls_o2_{limiter}"] = _dam(order, boundary={"left": "wall", "right": "wall"}, t_end=60.0,
+                                                     limiter=limiter)
         # a ramped inflow (zero until 2 s), on either side, into a chute dry but for a small box in its middle
         ramp = {"inflow": {"file": "RAMP_CSV"}}
         dry = {"shape": "box", "x_start": 0.0, "x_end": 1.4, "thickness": 1.0}

@@ -5,7 +5,7 @@ Equations (physics.md section 1; Savage & Hutter 1989), x along the bed, h norma
     h_t + (h u)_x = 0
     (h u)_t + (chi h u^2 + 1/2 K g cos(theta) h^2)_x = g h sin(theta) - g cos(theta) h b_x - tau_b / rho
 
-Space: finite volumes, HLL flux (`riemann.hll_flux`) and hydrostatic reconstruction of the bed offset b
+Space: finite volumes, HLL flux (`riemann.hll_flux`, as `hll_flux_of_speeds`) and hydrostatic reconstruction of the bed offset b
 (Audusse, Bouchut, Bristeau, Klein & Perthame 2004). At second order the face values come from MUSCL
 reconstruction of the Riemann invariants u -+ 2c (c = sqrt(K g cos(theta) h)) and of b, with Audusse's
 centred source -g cos(theta) h_mean (b_{i+1/2-} - b_{i-1/2+}). Reconstructing the invariants rather than
@@ -58,10 +58,11 @@ from numba import njit
 
 from .boundary1d import BC_INFLOW, BC_PERIODIC, BC_WALL, NG, fill_ghosts
 from .friction_projection import project_momentum
-from .jit_options import NO_NRT
-from .reconstruction import LIMITER_NONE, film_velocity, is_finite, limited_slope
+from .jit_options import KERNEL, NO_NRT
+from .reconstruction import (LIMITER_MC, LIMITER_MINMOD, LIMITER_NONE, LIMITER_VAN_LEER, film_velocity, is_finite,
+                             limited_slope)
 from .viscosity import viscous_momentum
-from .riemann import hll_flux
+from .riemann import hll_flux_of_speeds, hll_wave_speeds, largest_speed
 from ..friction.dispatch import ORDER_PARAMETER, basal_stress, static_stress
 from ..friction import order_parameter as op_law
 
@@ -85,7 +86,9 @@ _W_TA, _W_TB, _W_TH1, _W_TH2 = range(27, 31)
 # still cells held by friction as a whole (`lock_interfaces`); the one-sided fluxes at each interface: pressure
 # (hydrostatic-reconstruction corrections included) and advective momentum flux chi h u^2 of the left and right face
 _W_HOLD, _W_PQL, _W_PQR, _W_AQL, _W_AQR = range(31, 36)
-WORK_ROWS = 36
+# the largest wave speed of each interface (`interface_fluxes`)
+_W_SPEED = 36
+WORK_ROWS = 37
 
 
 @njit(inline="always", cache=True, error_model="numpy")
@@ -96,9 +99,74 @@ def _earth_pressure(u_left, u_right, h_left, h_right, k_active, k_passive, passi
     u_x is set by numerical noise, and a passive K there (with its larger wave speeds) makes the edge run
     away. The pressure of such thin layers is negligible either way.
     """
-    if h_left > passive_thickness and h_right > passive_thickness and u_right < u_left:
-        return k_passive
-    return k_active
+    # (one select, no branch: the loop of fluxes vectorises)
+    return k_passive if (h_left > passive_thickness) & (h_right > passive_thickness) & (u_right < u_left) else k_active
+
+
+@njit(**KERNEL)
+def _face_values(h, q, bed, g_cos, k_active, dry, lo, hi, limiter, face_h_left, face_h_right, face_u_left,
+                 face_u_right, face_b_left, face_b_right, source):
+    """`_face_values_loop` with the limiter as a constant in each of its four copies, whose tests then fold. The
+    output rows are arguments: taken from the work array inside the loop's function, they stopped it from
+    vectorising."""
+    if limiter == LIMITER_NONE:
+        _face_values_loop(h, q, bed, g_cos, k_active, dry, lo, hi, LIMITER_NONE, face_h_left, face_h_right,
+                          face_u_left, face_u_right, face_b_left, face_b_right, source)
+    elif limiter == LIMITER_MINMOD:
+        _face_values_loop(h, q, bed, g_cos, k_active, dry, lo, hi, LIMITER_MINMOD, face_h_left, face_h_right,
+                          face_u_left, face_u_right, face_b_left, face_b_right, source)
+    elif limiter == LIMITER_VAN_LEER:
+        _face_values_loop(h, q, bed, g_cos, k_active, dry, lo, hi, LIMITER_VAN_LEER, face_h_left, face_h_right,
+                          face_u_left, face_u_right, face_b_left, face_b_right, source)
+    else:
+        _face_values_loop(h, q, bed, g_cos, k_active, dry, lo, hi, LIMITER_MC, face_h_left, face_h_right,
+                          face_u_left, face_u_right, face_b_left, face_b_right, source)
+
+
+@njit(inline="always", cache=True, error_model="numpy")
+def _face_values_loop(h, q, bed, g_cos, k_active, dry, lo, hi, limiter, face_h_left, face_h_right, face_u_left,
+                      face_u_right, face_b_left, face_b_right, source):
+    """The face values of the cells lo-1 .. hi (h, u and b at each cell's left and right face, rows _W_HFL .. _W_BFR
+    of work) and Audusse's centred bed source (_W_SRC) for `interface_fluxes`: MUSCL on the Riemann invariants
+    u -+ 2c (c = sqrt(K_active g cos(theta) h)) and on b, with `limiter`; first order (the cell's own values, no
+    source) without a limiter and in a cell next to a dry one (h <= h_dry). Written without branches (both cases
+    computed, one selected: the same arithmetic), so that the loop vectorises; limiter is a constant at each call
+    site, which folds its tests (and, for LIMITER_NONE, the MUSCL arithmetic) away."""
+    for k_cell in range(hi - lo + 2):
+        # unsigned indices: numba tests a signed index for a negative (wrap-around) value at every access, which
+        # stops a loop from vectorising
+        i = np.uint64(lo - 1 + k_cell)
+        im = np.uint64(lo - 2 + k_cell)
+        ip = np.uint64(lo + k_cell)
+        h_c = h[i]
+        h_m = h[im]
+        h_p = h[ip]
+        b_c = bed[i]
+        u_c = film_velocity(h_c, q[i], dry)
+        first = (limiter == LIMITER_NONE) | (h_c <= dry) | (h_m <= dry) | (h_p <= dry)
+        k_g = k_active * g_cos[i]
+        c_m = math.sqrt(k_g * h_m)
+        c_c = math.sqrt(k_g * h_c)
+        c_p = math.sqrt(k_g * h_p)
+        u_m = q[im] / h_m
+        u_p = q[ip] / h_p
+        s_plus = limited_slope(u_c + 2.0 * c_c - u_m - 2.0 * c_m, u_p + 2.0 * c_p - u_c - 2.0 * c_c, limiter)
+        s_minus = limited_slope(u_c - 2.0 * c_c - u_m + 2.0 * c_m, u_p - 2.0 * c_p - u_c + 2.0 * c_c, limiter)
+        s_b = limited_slope(b_c - bed[im], bed[ip] - b_c, limiter)
+        # c at the faces is c_c -+ d. The face thicknesses then sum to 2 (c_c^2 + d^2)/k, so |d| <= 0.3 c_c
+        # keeps that sum <= 2.18 h_i: with CFL <= 0.45 the update stays positive (Audusse et al. 2004).
+        d = 0.125 * (s_plus - s_minus)
+        d_max = 0.3 * c_c
+        d = min(max(d, -d_max), d_max)
+        h_right = (c_c + d) * (c_c + d) / k_g
+        h_left = (c_c - d) * (c_c - d) / k_g
+        face_h_right[i] = h_c if first else h_right
+        face_h_left[i] = h_c if first else h_left
+        face_u_right[i] = u_c if first else u_c + 0.25 * (s_plus + s_minus)
+        face_u_left[i] = u_c if first else u_c - 0.25 * (s_plus + s_minus)
+        face_b_right[i] = b_c if first else b_c + 0.5 * s_b
+        face_b_left[i] = b_c if first else b_c - 0.5 * s_b
+        source[i] = 0.0 if first else -g_cos[i] * 0.5 * (h_left + h_right) * s_b
 
 
 @njit(**NO_NRT)
@@ -125,43 +193,15 @@ def interface_fluxes(h, q, bed, g_cos_face, g_cos, shape_factor, k_active, k_pas
     press_r = work[_W_PQR]
     adv_l = work[_W_AQL]
     adv_r = work[_W_AQR]
-    # face values of the cells lo-1 .. hi: MUSCL on the Riemann invariants u -+ 2c and on b
-    for i in range(lo - 1, hi + 1):
-        h_c = h[i]
-        u_c = film_velocity(h_c, q[i], dry)
-        if limiter == LIMITER_NONE or h_c <= dry or h[i - 1] <= dry or h[i + 1] <= dry:
-            face_h_left[i] = h_c
-            face_h_right[i] = h_c
-            face_u_left[i] = u_c
-            face_u_right[i] = u_c
-            face_b_left[i] = bed[i]
-            face_b_right[i] = bed[i]
-            source[i] = 0.0
-            continue
-        k_g = k_active * g_cos[i]
-        c_m = math.sqrt(k_g * h[i - 1])
-        c_c = math.sqrt(k_g * h_c)
-        c_p = math.sqrt(k_g * h[i + 1])
-        u_m = q[i - 1] / h[i - 1]
-        u_p = q[i + 1] / h[i + 1]
-        s_plus = limited_slope(u_c + 2.0 * c_c - u_m - 2.0 * c_m, u_p + 2.0 * c_p - u_c - 2.0 * c_c, limiter)
-        s_minus = limited_slope(u_c - 2.0 * c_c - u_m + 2.0 * c_m, u_p - 2.0 * c_p - u_c + 2.0 * c_c, limiter)
-        s_b = limited_slope(bed[i] - bed[i - 1], bed[i + 1] - bed[i], limiter)
-        # c at the faces is c_c -+ d. The face thicknesses then sum to 2 (c_c^2 + d^2)/k, so |d| <= 0.3 c_c
-        # keeps that sum <= 2.18 h_i: with CFL <= 0.45 the update stays positive (Audusse et al. 2004).
-        d = 0.125 * (s_plus - s_minus)
-        d_max = 0.3 * c_c
-        d = min(max(d, -d_max), d_max)
-        face_h_right[i] = (c_c + d) * (c_c + d) / k_g
-        face_h_left[i] = (c_c - d) * (c_c - d) / k_g
-        face_u_right[i] = u_c + 0.25 * (s_plus + s_minus)
-        face_u_left[i] = u_c - 0.25 * (s_plus + s_minus)
-        face_b_right[i] = bed[i] + 0.5 * s_b
-        face_b_left[i] = bed[i] - 0.5 * s_b
-        source[i] = -g_cos[i] * 0.5 * (face_h_left[i] + face_h_right[i]) * s_b
-    max_speed = 0.0
-    for i in range(lo - 1, hi):
-        j = i + 1
+    speeds = work[_W_SPEED]
+    _face_values(h, q, bed, g_cos, k_active, dry, lo, hi, limiter, face_h_left, face_h_right, face_u_left,
+                 face_u_right, face_b_left, face_b_right, source)
+    # the faces lo-1/2 .. hi-1/2, with their speeds into a row and its largest taken after the loop (a reduction
+    # inside it would stop it from vectorising); unsigned indices: numba tests a signed index for a negative
+    # (wrap-around) value at every access, which also stops it
+    for k_face in range(hi - lo + 1):
+        i = np.uint64(lo - 1 + k_face)
+        j = np.uint64(lo + k_face)
         h_l = face_h_right[i]
         b_l = face_b_right[i]
         u_l = face_u_right[i]
@@ -174,7 +214,8 @@ def interface_fluxes(h, q, bed, g_cos_face, g_cos, shape_factor, k_active, k_pas
         k = _earth_pressure(film_velocity(h[i], q[i], dry), film_velocity(h[j], q[j], dry), h[i], h[j],
                             k_active, k_passive, passive_thickness)
         gc = g_cos_face[i]
-        fh, fq, speed = hll_flux(hs_l, u_l, hs_r, u_r, k * gc, shape_factor)
+        s_left, s_right = hll_wave_speeds(hs_l, u_l, hs_r, u_r, k * gc, shape_factor)
+        fh, fq, speeds[i] = hll_flux_of_speeds(hs_l, u_l, hs_r, u_r, k * gc, shape_factor, s_left, s_right)
         flux_h[i] = fh
         flux_ql[i] = fq + 0.5 * gc * (h_l * h_l - hs_l * hs_l)
         flux_qr[i] = fq + 0.5 * gc * (h_r * h_r - hs_r * hs_r)
@@ -182,9 +223,7 @@ def interface_fluxes(h, q, bed, g_cos_face, g_cos, shape_factor, k_active, k_pas
         press_r[i] = 0.5 * k * gc * hs_r * hs_r + 0.5 * gc * (h_r * h_r - hs_r * hs_r)
         adv_l[i] = shape_factor * hs_l * u_l * u_l
         adv_r[i] = shape_factor * hs_r * u_r * u_r
-        if speed > max_speed:
-            max_speed = speed
-    return max_speed
+    return largest_speed(speeds, lo - 1, hi)
 
 
 @njit(**NO_NRT)

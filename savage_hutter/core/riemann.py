@@ -59,3 +59,47 @@ def hll_flux(h_left, u_left, h_right, u_right, pressure_coef, shape_factor):
     flux_mass = (s_right * q_left - s_left * q_right + s_left * s_right * (h_right - h_left)) * inv
     flux_momentum = (s_right * f_left - s_left * f_right + s_left * s_right * (q_right - q_left)) * inv
     return flux_mass, flux_momentum, speed
+
+
+@njit(inline="always", cache=True, error_model="numpy")
+def hll_flux_of_speeds(h_left, u_left, h_right, u_right, pressure_coef, chi, s_left, s_right):
+    """`hll_flux` given its wave speeds (s_left, s_right) = `hll_wave_speeds(...)`, written without branches:
+    every case is evaluated and the one hll_flux's branches take is selected, with the same arithmetic, so the
+    result is bit for bit hll_flux's (the values of the cases not taken, divisions by zero included, are
+    discarded). A loop of it over faces vectorises (SIMD). Returns (flux_mass, flux_momentum, max_wave_speed)."""
+    q_left = h_left * u_left
+    q_right = h_right * u_right
+    f_left = chi * q_left * u_left + 0.5 * pressure_coef * h_left * h_left
+    f_right = chi * q_right * u_right + 0.5 * pressure_coef * h_right * h_right
+    speed = max(abs(s_left), abs(s_right))
+    inv = 1.0 / (s_right - s_left)
+    fm_star = (s_right * q_left - s_left * q_right + s_left * s_right * (h_right - h_left)) * inv
+    fn_star = (s_right * f_left - s_left * f_right + s_left * s_right * (q_right - q_left)) * inv
+    fm = q_left if s_left >= 0.0 else (q_right if s_right <= 0.0 else fm_star)
+    fn = f_left if s_left >= 0.0 else (f_right if s_right <= 0.0 else fn_star)
+    if h_left <= 0.0 and h_right <= 0.0:
+        fm = 0.0
+        fn = 0.0
+        speed = 0.0
+    return fm, fn, speed
+
+
+@njit(inline="always", cache=True, error_model="numpy")
+def largest_speed(values, a, b):
+    """The largest of 0 and values[a..b-1], NaN ignored, bit for bit what the sequential `v = max(v, values[k])` from
+    v = 0 gives (max(v, x) keeps v unless x > v; the values are >= +0 wave speeds, whose largest is one value
+    whichever order finds it), with four independent maxima: the sequential one waits for each compare, and a
+    reduction inside a loop of fluxes stops that loop from vectorising."""
+    m0 = 0.0
+    m1 = 0.0
+    m2 = 0.0
+    m3 = 0.0
+    a4 = a + ((b - a) // 4) * 4 if b > a else a
+    for k in range(a, a4, 4):
+        m0 = max(m0, values[k])
+        m1 = max(m1, values[k + 1])
+        m2 = max(m2, values[k + 2])
+        m3 = max(m3, values[k + 3])
+    for k in range(a4, b):
+        m0 = max(m0, values[k])
+    return max(max(m0, m1), max(m2, m3))
