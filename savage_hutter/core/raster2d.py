@@ -120,7 +120,7 @@ from .friction_projection import project_momentum
 from .jit_options import KERNEL, NO_NRT
 from .reconstruction import (LIMITER_MC, LIMITER_MINMOD, LIMITER_NONE, LIMITER_VAN_LEER, film_velocity, is_finite,
                              limited_slope)
-from .riemann import hll_wave_speeds
+from .riemann import hll_flux_of_speeds, hll_wave_speeds, largest_speed
 from ..friction import coulomb
 from ..friction.dispatch import COULOMB, basal_stress, static_stress
 
@@ -470,10 +470,9 @@ def _flux_select(ml, ul, tl, mr, ur, tr, m1, m2, o1, o2, k_face, p_coef, chi):
     face's pressure coefficients (core/geometry2d.py). A closed side is a reflecting wall (the open side's state
     mirrored); the transverse momentum is upwinded with the mass flux and carries the off-diagonal pressure.
 
-    The normal block is core.riemann.hll_flux written without branches: every case is evaluated and the one
-    hll_flux's branches take is selected, with the same arithmetic, so the result is bit-for-bit hll_flux's
-    (values of the cases not taken, including divisions by zero, are discarded). A loop over faces of this
-    vectorises (SIMD); the 1D solver keeps the branching hll_flux. `_flux_row` computes the same in two loops
+    The normal block is core.riemann.hll_flux written without branches (`hll_flux_of_speeds`, as in 1D): every
+    case is evaluated and the one hll_flux's branches take is selected, with the same arithmetic, so the result
+    is bit-for-bit hll_flux's. A loop over faces of this vectorises (SIMD). `_flux_row` computes the same in two loops
     (`_face_speeds`, then `_flux_of_speeds`)."""
     s_left, s_right = _face_speeds(ml, ul, mr, ur, o1, o2, k_face, chi)
     return _flux_of_speeds(ml, ul, tl, mr, ur, tr, m1, m2, o1, o2, k_face, p_coef, chi, s_left, s_right)
@@ -503,21 +502,7 @@ def _flux_of_speeds(ml, ul, tl, mr, ur, tr, m1, m2, o1, o2, k_face, p_coef, chi,
     closed2 = o2 == 0.0
     ml_, ul_, tl_, mr_, ur_, tr_ = _mirrored(ml, ul, tl, mr, ur, tr, o1, o2)
     zero = (closed1 and closed2) or (m1 <= 0.0 and m2 <= 0.0)
-    # hll_flux(ml_, ul_, mr_, ur_, k_face, chi)
-    q_left = ml_ * ul_
-    q_right = mr_ * ur_
-    f_left = chi * q_left * ul_ + 0.5 * k_face * ml_ * ml_
-    f_right = chi * q_right * ur_ + 0.5 * k_face * mr_ * mr_
-    speed = max(abs(s_left), abs(s_right))
-    inv = 1.0 / (s_right - s_left)
-    fm_star = (s_right * q_left - s_left * q_right + s_left * s_right * (mr_ - ml_)) * inv
-    fn_star = (s_right * f_left - s_left * f_right + s_left * s_right * (q_right - q_left)) * inv
-    fm = q_left if s_left >= 0.0 else (q_right if s_right <= 0.0 else fm_star)
-    fn = f_left if s_left >= 0.0 else (f_right if s_right <= 0.0 else fn_star)
-    if ml_ <= 0.0 and mr_ <= 0.0:
-        fm = 0.0
-        fn = 0.0
-        speed = 0.0
+    fm, fn, speed = hll_flux_of_speeds(ml_, ul_, mr_, ur_, k_face, chi, s_left, s_right)
     pressure_t = p_coef * (ml_ * ml_ + mr_ * mr_)
     ft = chi * fm * (tl_ if fm >= 0.0 else tr_) + pressure_t
     if closed1 or closed2:
@@ -556,27 +541,6 @@ def _flux_row(ml, ul, tl, mr, ur, tr, m1, m2, o1, o2, kf, pf, fm_out, fn_out, ft
         fn_out[i] = fn
         ft_out[i] = ft
         speed[i] = sp
-
-
-@njit(inline="always", cache=True, error_model="numpy")
-def _row_max(values, a, b):
-    """The largest of 0 and values[a..b-1], NaN ignored, bit for bit what the sequential `v = max(v, values[k])` from
-    v = 0 gives (max(v, x) keeps v unless x > v; the values are >= +0 wave speeds, whose largest is one value
-    whichever order finds it), with four independent maxima: the sequential one waits for each compare (0.46 ns
-    a value on a row in cache, a pass of the face speeds of a row costing some 2 ns a face)."""
-    m0 = 0.0
-    m1 = 0.0
-    m2 = 0.0
-    m3 = 0.0
-    a4 = a + ((b - a) // 4) * 4 if b > a else a
-    for k in range(a, a4, 4):
-        m0 = max(m0, values[k])
-        m1 = max(m1, values[k + 1])
-        m2 = max(m2, values[k + 2])
-        m3 = max(m3, values[k + 3])
-    for k in range(a4, b):
-        m0 = max(m0, values[k])
-    return max(max(m0, m1), max(m2, m3))
 
 
 @njit(**KERNEL)
@@ -876,7 +840,7 @@ def compute_fluxes(m, px, py, geo, work, box, par, ipar, law, params, speed_rows
                                      fb + 1 if fb > fa else fa, limiter, dry, em, eu, et, wm, wu, wt)
                     _flux_row(em, eu, et, wm, wu, wt, mj, mj, oj, oj, fxk[j, cols], fxp[j, cols], fxm[j, cols],
                               fxn[j, cols], fxt[j, cols], speed, fa, fb, 1, chi)
-                speed_rows[0, j] = _row_max(speed, fa, fb)
+                speed_rows[0, j] = largest_speed(speed, fa, fb)
 
             # y-faces between rows j and j+1: the columns of the cells of both rows
             ya, yb = _hull(ca1, cb1, ca2, cb2, ca2, cb2)
@@ -897,7 +861,7 @@ def compute_fluxes(m, px, py, geo, work, box, par, ipar, law, params, speed_rows
                     bm[k] = nm[k]
                     bu[k] = nu[k]
                     bt[k] = nt[k]
-            speed_rows[1, j + 1] = _row_max(speed, ya - o, yb - o)
+            speed_rows[1, j + 1] = largest_speed(speed, ya - o, yb - o)
     sx_max = 0.0
     sy_max = 0.0
     for j in range(j0 - 1, j1 + 1):
