@@ -52,7 +52,7 @@ def chute_factory():
 NO_2D_KERNELS = {"test_config.py", "test_core_cap.py", "test_core_conservation.py", "test_core_curved.py",
                  "test_core_dam_break.py", "test_core_rest.py", "test_dispersion.py", "test_friction_laws.py",
                  "test_friction_order_parameter.py", "test_inputs.py", "test_stability.py", "test_viscosity.py",
-                 "test_core_window.py"}
+                 "test_core_paths.py"}
 COMPILE_2D = """
 import numpy as np
 from savage_hutter.grids.raster2d import Raster2D

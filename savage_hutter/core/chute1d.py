@@ -5,8 +5,8 @@ Equations (physics.md section 1; Savage & Hutter 1989), x along the bed, h norma
     h_t + (h u)_x = 0
     (h u)_t + (chi h u^2 + 1/2 K g cos(theta) h^2)_x = g h sin(theta) - g cos(theta) h b_x - tau_b / rho
 
-Space: finite volumes, HLL flux (`riemann.hll_flux`, as `hll_flux_of_speeds`) and hydrostatic reconstruction of the bed offset b
-(Audusse, Bouchut, Bristeau, Klein & Perthame 2004). At second order the face values come from MUSCL
+Space: finite volumes, HLL flux (`riemann.hll_flux`, as `hll_flux_of_speeds`) and hydrostatic reconstruction of
+the bed offset b (Audusse, Bouchut, Bristeau, Klein & Perthame 2004). At second order the face values come from MUSCL
 reconstruction of the Riemann invariants u -+ 2c (c = sqrt(K g cos(theta) h)) and of b, with Audusse's
 centred source -g cos(theta) h_mean (b_{i+1/2-} - b_{i-1/2+}). Reconstructing the invariants rather than
 (h, u) keeps a simple wave such as the Ritter fan (where u + 2c is constant) nearly exact up to the tip,
@@ -40,10 +40,13 @@ switched on at run time by work[_W_FLAG, 0] (`set_viscosity`); an inviscid run t
 unchanged. A held pile keeps q = 0 bit for bit (no viscous stress across locked interfaces, and a resting
 cell dragged by a moving neighbour is still held while the drag stays below its static stress).
 
-Dry cells cost nothing: each step computes only the window of cells around the wet ones (`_window`: the cells
-with h != 0 or q != 0 and three dry cells on each side), whose result is that of the whole chute bit for bit
-(`set_every_cell`, tests/test_core_window.py); the 200 000-cell chute with a 1 % release ran 48x faster
-(BENCHMARKS.md, 1D throughput).
+Speed (issue 8). Dry cells cost nothing: each step computes only the window of cells around the wet ones
+(`_window`: the cells with h != 0 or q != 0 and three dry cells on each side), whose result is that of the whole
+chute bit for bit (`set_every_cell`). The per-cell loops are branch-free where they can be, so that LLVM
+vectorises them: the face values (`_face_values`), the fluxes (`riemann.hll_flux_of_speeds`), and for Coulomb
+friction the locks and the stage update (`_coulomb_locks`, `_coulomb_cells`, with the general per-cell code
+for the walls and the cells whose friction projection iterates: `set_general_paths` takes it everywhere, with
+the same bits). tests/test_core_paths.py checks both switches; see BENCHMARKS.md, 1D throughput.
 
 Positivity: h >= 0 under CFL <= 1/2 at both orders; a stage that still produces h < 0 (beyond round-off)
 is rejected and the step is retried with half the time step. Velocities in films thinner than the dry
@@ -63,7 +66,7 @@ from .reconstruction import (LIMITER_MC, LIMITER_MINMOD, LIMITER_NONE, LIMITER_V
                              limited_slope)
 from .viscosity import viscous_momentum
 from .riemann import hll_flux_of_speeds, hll_wave_speeds, largest_speed
-from ..friction.dispatch import ORDER_PARAMETER, basal_stress, static_stress
+from ..friction.dispatch import COULOMB, ORDER_PARAMETER, basal_stress, static_stress
 from ..friction import order_parameter as op_law
 
 STATUS_OK = 0
@@ -76,7 +79,8 @@ STATUS_NEGATIVE = 3
  _W_LOCK) = range(15)
 # depth-averaged viscosity (core/viscosity.py): nu per cell and the run-time flag (element 0 of _W_FLAG is 1.0
 # when some nu > 0), both set by `set_viscosity`; the stage's predicted momentum and source thickness; scratch.
-# Element 1 of _W_FLAG: compute every cell (`set_every_cell`).
+# Element 1 of _W_FLAG: compute every cell (`set_every_cell`); element 2: the general per-cell code for Coulomb
+# friction too (`set_general_paths`).
 _W_NU, _W_FLAG, _W_QT, _W_HT, _W_AF, _W_CP, _W_DP, _W_VU, _W_VZ = range(15, 24)
 # the at-rest logic: driving acceleration across each interface, and which cells are still
 _W_DRV, _W_STILL, _W_OK = range(24, 27)
@@ -86,9 +90,10 @@ _W_TA, _W_TB, _W_TH1, _W_TH2 = range(27, 31)
 # still cells held by friction as a whole (`lock_interfaces`); the one-sided fluxes at each interface: pressure
 # (hydrostatic-reconstruction corrections included) and advective momentum flux chi h u^2 of the left and right face
 _W_HOLD, _W_PQL, _W_PQR, _W_AQL, _W_AQR = range(31, 36)
-# the largest wave speed of each interface (`interface_fluxes`)
-_W_SPEED = 36
-WORK_ROWS = 37
+# the largest wave speed of each interface (`interface_fluxes`); the cells a Coulomb stage leaves to the general
+# per-cell code (`_coulomb_cells`)
+_W_SPEED, _W_GENERAL = 36, 37
+WORK_ROWS = 38
 
 
 @njit(inline="always", cache=True, error_model="numpy")
@@ -226,9 +231,92 @@ def interface_fluxes(h, q, bed, g_cos_face, g_cos, shape_factor, k_active, k_pas
     return largest_speed(speeds, lo - 1, hi)
 
 
+@njit(inline="always", cache=True, error_model="numpy")
+def _lock_face(h, bed, g_sin, g_cos_face, dx, law, params, dry, tracer, drive, locked, i, wall_left, wall_right):
+    """`lock_interfaces`' driving drive[i] and static criterion locked[i] of interface i+1/2; wall_left / wall_right:
+    the interface is the wall at the left / right end (which reacts to any push into it)."""
+    h_face = 0.5 * (h[i] + h[i + 1])
+    drive[i] = 0.5 * (g_sin[i] + g_sin[i + 1]) - g_cos_face[i] * (h[i + 1] + bed[i + 1] - h[i] - bed[i]) / dx
+    if (h[i] <= dry and h[i + 1] <= dry) or h_face <= 0.0:
+        locked[i] = 1.0  # nothing to hold but films, which do not move
+        return
+    if law == ORDER_PARAMETER:
+        params[0] = op_law.mu_b(params, 0.5 * (tracer[i] + tracer[i + 1]), h_face)
+    limit = static_stress(law, params, h_face, max(g_cos_face[i], 0.0)) / h_face
+    if wall_left:
+        ok = drive[i] <= limit
+    elif wall_right:
+        ok = drive[i] >= -limit
+    else:
+        ok = abs(drive[i]) <= limit
+    locked[i] = 1.0 if ok else 0.0
+
+
+@njit(inline="always", cache=True, error_model="numpy")
+def _cell_still(h, q, g_cos_face, dt, law, params, dry, tracer, drive, still, hold, fresh_stage, i, wall_left,
+                wall_right):
+    """`lock_interfaces`' still[i] and hold[i] of cell i; wall_left / wall_right: the cell is next to the wall at
+    the left / right end, which cancels any push into it."""
+    hold[i] = 0.0
+    if h[i] <= dry:
+        still[i] = 1.0
+        return
+    at_rest = q[i] == 0.0
+    if not at_rest and not fresh_stage:
+        still[i] = 0.0
+        return
+    d_cell = 0.5 * (drive[i - 1] + drive[i])
+    if wall_left and d_cell < 0.0:
+        d_cell = 0.0
+    if wall_right and d_cell > 0.0:
+        d_cell = 0.0
+    g_n = max(0.5 * (g_cos_face[i - 1] + g_cos_face[i]), 0.0)
+    if law == ORDER_PARAMETER:
+        params[0] = op_law.mu_b(params, tracer[i], h[i])
+    if at_rest:
+        still[i] = 1.0
+    else:
+        stress = basal_stress(law, params, h[i], abs(q[i]) / h[i], g_n)
+        still[i] = 1.0 if abs(q[i] + dt * h[i] * d_cell) <= dt * stress else 0.0
+    if still[i] != 0.0:
+        hold[i] = 1.0 if abs(d_cell) * h[i] <= static_stress(law, params, h[i], g_n) else 0.0
+
+
+@njit(**KERNEL)
+def _coulomb_locks(h, q, bed, g_sin, g_cos_face, dx, dt, mu, dry, fresh_stage, drive, locked, still, hold, lo, hi):
+    """`_lock_face` of the interfaces lo-1/2 .. hi-1/2 and `_cell_still` of the cells lo..hi-1 for Coulomb friction
+    (coefficient mu: static and basal stress mu g_n h, friction/coulomb.py) away from walls, without branches
+    (every case computed, one selected, with the same arithmetic), so that the loops vectorise; `lock_interfaces`
+    applies the walls' rules at the end faces and cells after them. Arrays as arguments and unsigned indices, as
+    in `_coulomb_cells`."""
+    for k in range(hi - lo + 1):
+        i = np.uint64(lo - 1 + k)
+        ip = np.uint64(lo + k)
+        h_l = h[i]
+        h_r = h[ip]
+        h_face = 0.5 * (h_l + h_r)
+        d = 0.5 * (g_sin[i] + g_sin[ip]) - g_cos_face[i] * (h_r + bed[ip] - h_l - bed[i]) / dx
+        drive[i] = d
+        idle = ((h_l <= dry) & (h_r <= dry)) | (h_face <= 0.0)
+        limit = mu * max(g_cos_face[i], 0.0) * h_face / h_face
+        locked[i] = 1.0 if idle | (abs(d) <= limit) else 0.0
+    for k in range(hi - lo):
+        i = np.uint64(lo + k)
+        iw = np.uint64(lo + k - 1)
+        h_c = h[i]
+        q_c = q[i]
+        is_dry = h_c <= dry
+        d_cell = 0.5 * (drive[iw] + drive[i])
+        g_n = max(0.5 * (g_cos_face[iw] + g_cos_face[i]), 0.0)
+        stops = abs(q_c + dt * h_c * d_cell) <= dt * (mu * g_n * h_c)
+        is_still = is_dry | (q_c == 0.0) | (fresh_stage & stops)
+        still[i] = 1.0 if is_still else 0.0
+        hold[i] = 1.0 if is_still & (not is_dry) & (abs(d_cell) * h_c <= mu * g_n * h_c) else 0.0
+
+
 @njit(**NO_NRT)
 def lock_interfaces(h, q, bed, g_sin, g_cos_face, dx, dt, law, params, dry, bc_left, bc_right, locked, drive,
-                    still, criterion, fresh_stage, tracer, hold, lo, hi):
+                    still, criterion, fresh_stage, tracer, hold, lo, hi, branch_free):
     """Mark the interfaces across which friction holds the material (locked[i] is interface i+1/2), those of the
     computed cells lo..hi-1 (`_window`: the still flags of a boundary's ghosts are set where the window reaches it).
 
@@ -252,50 +340,36 @@ def lock_interfaces(h, q, bed, g_sin, g_cos_face, dx, dt, law, params, dry, bc_l
 
     With the order-parameter law, `tracer` holds the cells' A, and params[0] is set to mu_b(A, h) before each
     call of the law: at an interface from the mean A of its two cells and the face thickness.
+
+    branch_free (Coulomb friction only): the faces and cells away from walls through `_coulomb_locks`, the same
+    bits as the per-face and per-cell code (`_lock_face`, `_cell_still`) that takes the others.
     """
     n = h.shape[0]
-    for i in range(lo - 1, hi):
-        h_face = 0.5 * (h[i] + h[i + 1])
-        drive[i] = 0.5 * (g_sin[i] + g_sin[i + 1]) - g_cos_face[i] * (h[i + 1] + bed[i + 1] - h[i] - bed[i]) / dx
-        if (h[i] <= dry and h[i + 1] <= dry) or h_face <= 0.0:
-            locked[i] = 1.0  # nothing to hold but films, which do not move
-            continue
-        if law == ORDER_PARAMETER:
-            params[0] = op_law.mu_b(params, 0.5 * (tracer[i] + tracer[i + 1]), h_face)
-        limit = static_stress(law, params, h_face, max(g_cos_face[i], 0.0)) / h_face
-        if i == NG - 1 and bc_left == BC_WALL:
-            ok = drive[i] <= limit
-        elif i == n - NG - 1 and bc_right == BC_WALL:
-            ok = drive[i] >= -limit
-        else:
-            ok = abs(drive[i]) <= limit
-        locked[i] = 1.0 if ok else 0.0
+    if branch_free:
+        # branch-free loops over the faces and cells (`_coulomb_locks`), then the walls' own rules at the end faces
+        # and cells
+        _coulomb_locks(h, q, bed, g_sin, g_cos_face, dx, dt, params[0], dry, fresh_stage, drive, locked, still,
+                       hold, lo, hi)
+        if lo == NG and bc_left == BC_WALL:
+            _lock_face(h, bed, g_sin, g_cos_face, dx, law, params, dry, tracer, drive, locked, NG - 1, True, False)
+        if hi == n - NG and bc_right == BC_WALL:
+            _lock_face(h, bed, g_sin, g_cos_face, dx, law, params, dry, tracer, drive, locked, n - NG - 1, False,
+                       True)
+    else:
+        for i in range(lo - 1, hi):
+            _lock_face(h, bed, g_sin, g_cos_face, dx, law, params, dry, tracer, drive, locked, i,
+                       i == NG - 1 and bc_left == BC_WALL, i == n - NG - 1 and bc_right == BC_WALL)
     for i in range(lo - 1, hi):
         criterion[i] = locked[i]
-    for i in range(lo, hi):
-        hold[i] = 0.0
-        if h[i] <= dry:
-            still[i] = 1.0
-            continue
-        at_rest = q[i] == 0.0
-        if not at_rest and not fresh_stage:
-            still[i] = 0.0
-            continue
-        d_cell = 0.5 * (drive[i - 1] + drive[i])
-        if i == NG and bc_left == BC_WALL and d_cell < 0.0:
-            d_cell = 0.0
-        if i == n - NG - 1 and bc_right == BC_WALL and d_cell > 0.0:
-            d_cell = 0.0
-        g_n = max(0.5 * (g_cos_face[i - 1] + g_cos_face[i]), 0.0)
-        if law == ORDER_PARAMETER:
-            params[0] = op_law.mu_b(params, tracer[i], h[i])
-        if at_rest:
-            still[i] = 1.0
-        else:
-            stress = basal_stress(law, params, h[i], abs(q[i]) / h[i], g_n)
-            still[i] = 1.0 if abs(q[i] + dt * h[i] * d_cell) <= dt * stress else 0.0
-        if still[i] != 0.0:
-            hold[i] = 1.0 if abs(d_cell) * h[i] <= static_stress(law, params, h[i], g_n) else 0.0
+    if branch_free:
+        for i in (NG, n - NG - 1):
+            if lo <= i < hi and ((i == NG and bc_left == BC_WALL) or (i == n - NG - 1 and bc_right == BC_WALL)):
+                _cell_still(h, q, g_cos_face, dt, law, params, dry, tracer, drive, still, hold, fresh_stage, i,
+                            i == NG and bc_left == BC_WALL, i == n - NG - 1 and bc_right == BC_WALL)
+    else:
+        for i in range(lo, hi):
+            _cell_still(h, q, g_cos_face, dt, law, params, dry, tracer, drive, still, hold, fresh_stage, i,
+                        i == NG and bc_left == BC_WALL, i == n - NG - 1 and bc_right == BC_WALL)
     # (a window that reaches a boundary holds at least NG cells, and periodic edges compute every cell: `_window`)
     for k in range(NG):
         if lo == NG:
@@ -315,6 +389,75 @@ def lock_interfaces(h, q, bed, g_sin, g_cos_face, dx, dt, law, params, dry, bc_l
     for i in range(lo - 1, hi):
         if still[i] == 0.0 or still[i + 1] == 0.0:
             locked[i] = 0.0
+
+
+@njit(inline="always", cache=True, error_model="numpy")
+def _coulomb_projection(q_tilde, tau, mu, g_n, h_source, at_rest):
+    """(q, iterate): `friction_projection.project_momentum` for Coulomb friction (static and basal stress
+    mu g_n h, friction/coulomb.py) without branches, with its arithmetic: q = 0 where the impulse stops the cell
+    (tau tau_b >= |q~|, or |q~| <= tau tau_b for a cell at rest), else the first regula falsi step from [0, |q~|]
+    with the sign of q~. iterate: project_momentum would take more steps (|f| > 1e-14 |q~| after the first, or a
+    non-finite value), and q may not be its result. For Coulomb the first step is the root in exact arithmetic
+    and |f| stays within a few ulps of |q~| in floating point, so this is a safety net: the tests
+    (tests/test_core_paths.py) and the shipped 1D scenes never reach it with finite values."""
+    target = abs(q_tilde)
+    stress = mu * g_n * h_source
+    f_low = tau * stress - target
+    f_high = tau * stress
+    low = 0.0
+    s = (low * f_high - target * f_low) / (f_high - f_low)
+    f_mid = s + tau * stress - target
+    s = target if f_high <= 0.0 else s
+    stopped = (at_rest & (target <= tau * stress)) | (f_low >= 0.0)
+    q_new = 0.0 if stopped else (-s if q_tilde < 0.0 else s)
+    q_new = q_tilde if h_source <= 0.0 else q_new
+    q_new = 0.0 if q_tilde == 0.0 else q_new
+    iterate = (q_tilde != 0.0) & (h_source > 0.0) & (not stopped) & (f_high > 0.0) & (not (abs(f_mid) <= 1e-14
+                                                                                           * target))
+    return q_new, iterate
+
+
+@njit(**KERNEL)
+def _coulomb_cells(h_a, q_a, h_b, q_b, w_a, w_b, dt, dx, g_sin, g_cos, curvature, mu, dry, source_level, flux_h,
+                   flux_ql, flux_qr, source, locked, h_out, q_out, general, lo, hi):
+    """`stage_update`'s cells lo..hi-1 for Coulomb friction (coefficient mu) without viscosity, without branches
+    (every case computed, one selected, with the same arithmetic), so that the loop vectorises: the stage's
+    (h, q)_out, and general[i] = 1.0 where `project_momentum` would take more than one step of its root finder
+    (|f| > 1e-14 |q~| after the first, or a non-finite value), which `stage_update` then computes on its general
+    path (0.0 elsewhere). For Coulomb the stress tau_b = mu g_n h does not depend on the speed, so the projection
+    is q = 0 where the impulse stops the cell (tau tau_b >= |q~|, or |q~| <= tau tau_b for a cell at rest) and
+    else the first regula falsi step from [0, |q~|], which is exact up to rounding. Output rows and all inputs
+    are arguments (rows taken from the work array inside the loop's function stopped it from vectorising);
+    unsigned indices: numba tests a signed index for a negative (wrap-around) value at every access, which also
+    stops it."""
+    ratio = dt / dx
+    tau = w_b * dt
+    for k in range(hi - lo):
+        i = np.uint64(lo + k)
+        iw = np.uint64(lo + k - 1)
+        lock_w = locked[iw] != 0.0
+        lock_e = locked[i] != 0.0
+        f_left = 0.0 if lock_w else flux_h[iw]
+        f_right = 0.0 if lock_e else flux_h[i]
+        hb = h_b[i]
+        qb = q_b[i]
+        h_stage = hb - ratio * (f_right - f_left)
+        scale = hb + ratio * (abs(f_right) + abs(f_left))
+        h_stage = 0.0 if (h_stage < 0.0) & (h_stage > -1e-12 * scale) else h_stage
+        h_new = w_a * h_a[i] + w_b * h_stage
+        h_source = hb + source_level * (h_stage - hb)
+        held = lock_w & lock_e
+        at_rest = held | (qb == 0.0)
+        flowing = qb - ratio * (flux_ql[i] - flux_qr[iw]) + dt * (g_sin[i] * h_source + source[i] / dx)
+        momentum = 0.0 if held else flowing
+        q_tilde = w_a * q_a[i] + w_b * momentum
+        u_b = film_velocity(hb, qb, dry)
+        g_n = g_cos[i] + curvature[i] * u_b * u_b
+        g_n = 0.0 if g_n < 0.0 else g_n
+        q_new, iterate = _coulomb_projection(q_tilde, tau, mu, g_n, h_source, at_rest)
+        h_out[i] = h_new
+        q_out[i] = 0.0 if h_new <= dry else q_new  # films thinner than the dry threshold carry no momentum
+        general[i] = 1.0 if iterate else 0.0
 
 
 @njit(**NO_NRT)
@@ -338,8 +481,11 @@ def stage_update(h_a, q_a, h_b, q_b, w_a, w_b, dt, dx, bed, g_sin, g_cos, g_cos_
     locked = work[_W_LOCK]
     ratio = dt / dx
     tracer = work[_W_TB]
+    # Coulomb friction takes the branch-free loops of `_coulomb_locks` and `_coulomb_cells` (`set_general_paths`)
+    branch_free = law == COULOMB and work[_W_FLAG, 2] == 0.0
     lock_interfaces(h_b, q_b, bed, g_sin, g_cos_face, dx, dt, law, params, dry, bc_left, bc_right, locked,
-                    work[_W_DRV], work[_W_STILL], work[_W_OK], w_a == 0.0, tracer, work[_W_HOLD], lo, hi)
+                    work[_W_DRV], work[_W_STILL], work[_W_OK], w_a == 0.0, tracer, work[_W_HOLD], lo, hi,
+                    branch_free)
     # Flow into material that friction holds. Across an interface where one side is still and the other moves,
     # and friction holds the still side (the static criterion holds at the interface, or the still cell is
     # held as a whole: |D_cell| h <= tau_s, `hold`), the flux is the upwind flux of the moving side alone:
@@ -391,7 +537,16 @@ def stage_update(h_a, q_a, h_b, q_b, w_a, w_b, dt, dx, bed, g_sin, g_cos, g_cos_
     viscous = work[_W_FLAG, 0] != 0.0
     q_pred = work[_W_QT]
     h_pred = work[_W_HT]
+    # Coulomb without viscosity: the branch-free loop of `_coulomb_cells` gives every cell but those whose friction
+    # projection takes more than one step of the root finder (general[i] = 1), which the loop below computes
+    common = branch_free and not viscous
+    general = work[_W_GENERAL]
+    if common:
+        _coulomb_cells(h_a, q_a, h_b, q_b, w_a, w_b, dt, dx, g_sin, g_cos, curvature, params[0], dry, source_level,
+                       flux_h, flux_ql, flux_qr, source, locked, h_out, q_out, general, lo, hi)
     for i in range(lo, hi):
+        if common and general[i] == 0.0:
+            continue
         f_left = 0.0 if locked[i - 1] != 0.0 else flux_h[i - 1]
         f_right = 0.0 if locked[i] != 0.0 else flux_h[i]
         h_stage = h_b[i] - ratio * (f_right - f_left)
@@ -425,10 +580,12 @@ def stage_update(h_a, q_a, h_b, q_b, w_a, w_b, dt, dx, bed, g_sin, g_cos, g_cos_
             q_new = 0.0  # films thinner than the dry threshold carry no momentum
         h_out[i] = h_new
         q_out[i] = q_new
-        if not (is_finite(h_new) and is_finite(q_new)):
-            bad += 1000000000
-        elif h_new < 0.0:
-            bad += 1
+    if not viscous:
+        for i in range(lo, hi):
+            if not (is_finite(h_out[i]) and is_finite(q_out[i])):
+                bad += 1000000000
+            elif h_out[i] < 0.0:
+                bad += 1
     if viscous:
         viscous_momentum(h_out, q_pred, work[_W_NU], locked, w_b * dt, dx, dry, bc_left, bc_right,
                          work[_W_AF], work[_W_CP], work[_W_DP], work[_W_VU], work[_W_VZ])
@@ -460,6 +617,21 @@ def _finish_viscous(h_b, q_b, w_b, dt, g_cos, curvature, law, params, dry, locke
         elif h_new < 0.0:
             bad += 1
     return bad
+
+
+@njit(**KERNEL)
+def _accept_cells(h, q, h_new, q_new, h_max, speed_max, dry, lo, hi):
+    """The accepted step's state (h, q) = (h, q)_new on the cells lo..hi-1, and the peaks h_max and speed_max
+    (|u| of `film_velocity`), without branches (vectorised; unsigned indices, as in `_coulomb_cells`)."""
+    for k in range(hi - lo):
+        i = np.uint64(lo + k)
+        h_i = h_new[i]
+        q_i = q_new[i]
+        h[i] = h_i
+        q[i] = q_i
+        h_max[i] = h_i if h_i > h_max[i] else h_max[i]
+        speed = abs(film_velocity(h_i, q_i, dry))
+        speed_max[i] = speed if speed > speed_max[i] else speed_max[i]
 
 
 # dry cells kept on each side of the wet cells in the computed window (`_window`): mass crosses at most one cell
@@ -631,14 +803,7 @@ def advance(h, q, bed, g_sin, g_cos, g_cos_face, curvature, dx, time, t_stop, ma
                         time + dt, g_cos, pressure_ghost, dry)
             relax_tracer(h_new, bed, g_sin, g_cos, g_cos_face, dx, dt, params, dry, tracer)
             fill_tracer_ghosts(tracer, bc_left, bc_right, params[op_law.P_INFLOW])
-        for i in range(lo, hi):
-            h[i] = h_new[i]
-            q[i] = q_new[i]
-            if h[i] > h_max[i]:
-                h_max[i] = h[i]
-            speed_i = abs(film_velocity(h[i], q[i], dry))
-            if speed_i > speed_max[i]:
-                speed_max[i] = speed_i
+        _accept_cells(h, q, h_new, q_new, h_max, speed_max, dry, lo, hi)
         wet_first, wet_last = _wet_extent(h, q, lo, hi)
         budget[0] += dt * flow_in
         budget[1] += dt * flow_out
@@ -724,5 +889,12 @@ def set_viscosity(work: np.ndarray, nu: np.ndarray) -> None:
 
 def set_every_cell(work: np.ndarray, on: bool) -> None:
     """Make `advance` compute every interior cell in each step (on) instead of the window around the wet cells
-    (`_window`, the default), which gives the same bits: a check of the window (tests/test_core_window.py)."""
+    (`_window`, the default), which gives the same bits: a check of the window (tests/test_core_paths.py)."""
     work[_W_FLAG, 1] = 1.0 if on else 0.0
+
+
+def set_general_paths(work: np.ndarray, on: bool) -> None:
+    """Make `advance` take the general per-cell code of `lock_interfaces` and `stage_update` for Coulomb friction
+    too (on) instead of their branch-free loops (`_coulomb_locks`, `_coulomb_cells`; the default), which give the
+    same bits: a check of those loops (tests/test_core_paths.py)."""
+    work[_W_FLAG, 2] = 1.0 if on else 0.0

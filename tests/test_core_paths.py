@@ -1,0 +1,199 @@
+"""The fast paths of the 1D step (issue 8) give the bits of the general code: the window around the wet cells
+(core/chute1d._window: dry cells cost nothing) those of every cell, and the branch-free loops for Coulomb
+friction (`_coulomb_locks`, `_coulomb_cells`) those of the per-cell code of every law."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from numba import njit
+
+from conftest import make_chute
+from savage_hutter.core import chute1d as kernels
+from savage_hutter.core.boundary1d import NG
+from savage_hutter.core.friction_projection import project_momentum
+from savage_hutter.friction.dispatch import COULOMB
+
+
+def _run_both(make, max_steps, t_stop=1e9, switch=kernels.set_every_cell):
+    """The same chute stepped on the fast paths and with `switch` on: (fast, switched, statuses)."""
+    windowed, every = make(), make()
+    switch(every.work, True)
+    statuses = (windowed.advance(t_stop, max_steps), every.advance(t_stop, max_steps))
+    return windowed, every, statuses
+
+
+def _assert_same_bits(a, b):
+    for name in ("h", "q", "h_max", "speed_max", "budget"):
+        x, y = getattr(a, name), getattr(b, name)
+        assert np.array_equal(x, y), name
+        assert np.array_equal(np.signbit(x), np.signbit(y)), name
+    assert a.time == b.time and a.steps == b.steps
+
+
+boxes = st.lists(st.tuples(st.integers(0, 159), st.integers(1, 12), st.floats(1e-6, 3.0), st.floats(-8.0, 8.0)),
+                 min_size=1, max_size=3)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(boxes=boxes, order=st.sampled_from([1, 2]), theta=st.floats(-40.0, 40.0), delta=st.floats(5.0, 40.0),
+       left=st.sampled_from(["wall", "outflow"]), right=st.sampled_from(["wall", "outflow"]),
+       bed=st.sampled_from([0.0, 0.3]), chunks=st.sampled_from([1, 7]),
+       switch=st.sampled_from([kernels.set_every_cell, kernels.set_general_paths]),
+       limiter=st.sampled_from(["minmod", "van_leer", "mc"]), curved=st.booleans())
+def test_fast_paths_give_the_bits_of_the_general_code(boxes, order, theta, delta, left, right, bed, chunks, switch,
+                                                       limiter, curved):
+    """Releases anywhere on a 160-cell chute (at its edges too), moving or at rest, walls and outflow edges, a bed
+    bump, a curved bed, both orders and every limiter, in one call or in chunks of 7 steps: state, peaks, budgets,
+    time and step count bit for bit equal to the run that computes every cell (set_every_cell) or that takes the
+    general per-cell code (set_general_paths)."""
+    cells = 160
+
+    def make():
+        profile = ({"profile": "slope_to_flat", "transition_start": 5.0, "radius": 8.0, "final_slope_deg": 0.0}
+                   if curved else {})
+        chute = make_chute(domain={"x_min": 0.0, "x_max": cells * 0.1, "cells": cells, "slope_deg": theta,
+                                   **({"bed_offset": {"shape": "bump", "center": 8.0, "width": 1.0,
+                                                      "amplitude": bed}} if bed else {}), **profile},
+                           initial={"shape": "box", "x_start": 0.0, "x_end": 0.1, "thickness": 1.0},
+                           friction={"law": "coulomb", "delta_deg": delta},
+                           numerics={"order": order, "limiter": limiter}, boundary={"left": left, "right": right})
+        chute.h[:] = 0.0
+        chute.q[:] = 0.0
+        for start, width, h, u in boxes:
+            cells_ = slice(NG + start, NG + min(start + width, cells))
+            chute.h[cells_] = h
+            chute.q[cells_] = h * u
+        chute.h_max[:] = chute.h
+        chute.speed_max[:] = 0.0
+        return chute
+
+    windowed, every = make(), make()
+    switch(every.work, True)
+    for _ in range(120 // chunks):
+        status = windowed.advance(1e9, chunks)
+        assert every.advance(1e9, chunks) == status
+        _assert_same_bits(windowed, every)
+        if status != kernels.STATUS_STEP_LIMIT:
+            break
+
+
+@pytest.mark.parametrize("side", ["left", "right"])
+@pytest.mark.parametrize("order", [1, 2])
+def test_window_reaches_an_inflow_edge_before_its_inflow_starts(tmp_path, side, order):
+    """An inflow series that is zero for the first 2 s, into a chute dry but for a small box in its middle: the
+    window holds the inflow edge from the start (the ghosts of the second stage are those of t + dt), and the run
+    gives the bits of every cell's."""
+    series = tmp_path / "ramp.csv"
+    series.write_text("t,q\n0,0\n2,0\n2.5,0.5\n6,0.5\n6.5,0\n10,0\n")
+    boundary = {"left": "outflow", "right": "outflow", side: {"inflow": {"file": str(series)}}}
+
+    def make():
+        return make_chute(domain={"x_min": 0.0, "x_max": 40.0, "cells": 400, "slope_deg": 25.0},
+                          initial={"shape": "box", "x_start": 19.0, "x_end": 21.0, "thickness": 0.5},
+                          friction={"law": "coulomb", "delta_deg": 20.0}, numerics={"order": order},
+                          boundary=boundary)
+
+    windowed, every, statuses = _run_both(make, 10**6, t_stop=8.0)
+    assert statuses == (kernels.STATUS_OK, kernels.STATUS_OK)
+    assert windowed.budget[0 if side == "left" else 1] != 0.0  # mass crossed the inflow edge
+    _assert_same_bits(windowed, every)
+
+
+def test_window_is_the_wet_cells_and_a_halo():
+    """The cells a step computes: the wet ones and WINDOW_HALO on each side, the whole interior near an edge, at an
+    inflow edge, with periodic edges and the like (full), and 2 NG cells at the left when nothing is wet."""
+    n = 1000 + 2 * NG
+    halo = kernels.WINDOW_HALO
+    assert kernels._window(500, 510, n, False, False, False) == (500 - halo, 511 + halo)
+    assert kernels._window(3 * NG + halo - 1, 510, n, False, False, False) == (NG, 511 + halo)
+    assert kernels._window(500, 510, n, False, True, False) == (NG, 511 + halo)
+    assert kernels._window(500, 510, n, False, False, True) == (500 - halo, n - NG)
+    assert kernels._window(500, 510, n, True, False, False) == (NG, n - NG)
+    assert kernels._window(-1, -1, n, False, False, False) == (NG, 3 * NG)
+    assert kernels._wet_extent(np.zeros(n), np.zeros(n), NG, n - NG) == (-1, -1)
+    h = np.zeros(n)
+    q = np.zeros(n)
+    h[40] = 1e-300
+    q[70] = -0.5  # a momentum without mass counts as wet
+    assert kernels._wet_extent(h, q, NG, n - NG) == (40, 70)
+
+
+# ---- the branch-free Coulomb code against the per-cell code, on constructed inputs (ties included) ---------------
+@njit(error_model="numpy")
+def _projections(q_tilde, tau, mu, g_n, h_source, at_rest, fast, iterate, general):
+    params = np.array([mu])
+    for k in range(q_tilde.size):
+        fast[k], iterate[k] = kernels._coulomb_projection(q_tilde[k], tau[k], mu, g_n[k], h_source[k], at_rest[k])
+        general[k] = project_momentum(COULOMB, params, q_tilde[k], tau[k], h_source[k], h_source[k], g_n[k],
+                                      at_rest[k])
+
+
+def test_coulomb_projection_gives_the_bits_of_project_momentum():
+    """Random impulses and momenta, with ties (|q~| = tau mu g_n h exactly), zero momentum, zero and negative
+    thickness, zero and negative normal gravity, NaN and inf, at rest and moving: where the branch-free projection
+    does not hand the cell to the root finder (iterate), its q is project_momentum's bit for bit."""
+    rng = np.random.default_rng(7)
+    n = 20000
+    mu = 0.4
+    tau = rng.uniform(1e-4, 1e-1, n)
+    g_n = rng.choice([9.81, 3.0, 0.0, -1.0], n, p=[0.7, 0.2, 0.05, 0.05])
+    h_source = rng.choice([1.0, 1e-3, 0.0, -1e-9], n, p=[0.7, 0.2, 0.05, 0.05]) * rng.uniform(0.5, 2.0, n)
+    scale = tau * (mu * g_n * h_source)
+    q_tilde = np.where(rng.random(n) < 0.5, scale * rng.uniform(0.0, 3.0, n), rng.normal(0.0, 2.0, n))
+    tie = rng.random(n) < 0.1
+    q_tilde[tie] = scale[tie]  # |q~| = tau tau_b exactly: the ties of `<=` and `>=`
+    q_tilde *= rng.choice([1.0, -1.0], n)
+    q_tilde[rng.random(n) < 0.05] = 0.0
+    q_tilde[:3] = [np.nan, np.inf, -np.inf]
+    at_rest = rng.random(n) < 0.3
+    fast, iterate, general = np.empty(n), np.empty(n, dtype=np.bool_), np.empty(n)
+    _projections(q_tilde, tau, mu, g_n, h_source, at_rest, fast, iterate, general)
+    sure = ~iterate
+    assert sure.mean() > 0.9
+    assert np.array_equal(fast[sure], general[sure], equal_nan=True)
+    assert np.array_equal(np.signbit(fast[sure]), np.signbit(general[sure]))
+    assert np.count_nonzero(general[sure] == 0.0) > 1000 and np.count_nonzero(general[sure] != 0.0) > 1000
+
+
+@njit(error_model="numpy")
+def _per_cell_locks(h, q, bed, g_sin, g_cos_face, dx, dt, params, dry, fresh_stage, drive, locked, still, hold, lo,
+                    hi):
+    for i in range(lo - 1, hi):
+        kernels._lock_face(h, bed, g_sin, g_cos_face, dx, COULOMB, params, dry, h, drive, locked, i, False, False)
+    for i in range(lo, hi):
+        kernels._cell_still(h, q, g_cos_face, dt, COULOMB, params, dry, h, drive, still, hold, fresh_stage, i, False,
+                            False)
+
+
+@pytest.mark.parametrize("fresh_stage", [True, False])
+def test_coulomb_locks_give_the_bits_of_the_per_cell_code(fresh_stage):
+    """`_coulomb_locks` against `_lock_face` and `_cell_still` (walls aside, which `lock_interfaces` leaves to the
+    per-cell code) on random rows: dry, film and thick cells, at rest and moving, a rough bed and slope, and faces
+    where the driving equals the static limit exactly."""
+    rng = np.random.default_rng(11)
+    n = 4000
+    mu = 0.5
+    params = np.array([mu])
+    dry = 1e-6
+    h = rng.choice([0.0, 1e-7, 1.0], n, p=[0.2, 0.1, 0.7]) * rng.uniform(0.5, 2.0, n)
+    q = np.where(rng.random(n) < 0.4, 0.0, rng.normal(0.0, 0.5, n)) * (h > 0)
+    bed = rng.normal(0.0, 0.01, n)
+    g_cos_face = rng.uniform(-0.5, 9.81, n)
+    g_sin = rng.normal(0.0, 3.0, n)
+    # ties: a flat surface and g sin equal on both sides of face i, set to the face's limit (as `_lock_face` forms it)
+    for i in range(10, n - 10, 7):
+        h[i + 1] = h[i]
+        bed[i + 1] = bed[i]
+        h_face = 0.5 * (h[i] + h[i + 1])
+        if h_face > 0.0:
+            g_sin[i] = g_sin[i + 1] = (mu * max(g_cos_face[i], 0.0) * h_face / h_face) * rng.choice([1.0, -1.0])
+    lo, hi = 3, n - 3
+    rows = [np.full(n, -7.0) for _ in range(8)]
+    kernels._coulomb_locks(h, q, bed, g_sin, g_cos_face, 0.1, 0.01, mu, dry, fresh_stage, *rows[:4], lo, hi)
+    _per_cell_locks(h, q, bed, g_sin, g_cos_face, 0.1, 0.01, params, dry, fresh_stage, *rows[4:], lo, hi)
+    for name, fast, general in zip(("drive", "locked", "still", "hold"), rows[:4], rows[4:]):
+        assert np.array_equal(fast, general), name
+    assert 0 < np.count_nonzero(rows[1][lo - 1:hi]) < hi - lo + 1
