@@ -232,6 +232,18 @@ def interface_fluxes(h, q, bed, g_cos_face, g_cos, shape_factor, k_active, k_pas
 
 
 @njit(inline="always", cache=True, error_model="numpy")
+def _span(part, branch_free, a, b, wall_a, wall_b):
+    """The indices [start, stop) that part 0 or 1 of `lock_interfaces`' per-face (per-cell) code visits of the faces
+    (cells) a..b-1: all of them in part 0, none in part 1; after the branch-free loops (branch_free) only the first
+    (part 0) and the last (part 1), where they are a wall's (wall_a, wall_b)."""
+    if not branch_free:
+        return (a, b) if part == 0 else (a, a)
+    if part == 0:
+        return (a, a + 1) if wall_a else (a, a)
+    return (b - 1, b) if wall_b else (b, b)
+
+
+@njit(inline="always", cache=True, error_model="numpy")
 def _lock_face(h, bed, g_sin, g_cos_face, dx, law, params, dry, tracer, drive, locked, i, wall_left, wall_right):
     """`lock_interfaces`' driving drive[i] and static criterion locked[i] of interface i+1/2; wall_left / wall_right:
     the interface is the wall at the left / right end (which reacts to any push into it)."""
@@ -346,28 +358,23 @@ def lock_interfaces(h, q, bed, g_sin, g_cos_face, dx, dt, law, params, dry, bc_l
     """
     n = h.shape[0]
     if branch_free:
-        # branch-free loops over the faces and cells (`_coulomb_locks`), then the walls' own rules at the end faces
-        # and cells
+        # branch-free loops over the faces and cells (`_coulomb_locks`); the per-face and per-cell code below then
+        # takes only the walls' end faces and cells, with the walls' own rules
         _coulomb_locks(h, q, bed, g_sin, g_cos_face, dx, dt, params[0], dry, fresh_stage, drive, locked, still,
                        hold, lo, hi)
-        if lo == NG and bc_left == BC_WALL:
-            _lock_face(h, bed, g_sin, g_cos_face, dx, law, params, dry, tracer, drive, locked, NG - 1, True, False)
-        if hi == n - NG and bc_right == BC_WALL:
-            _lock_face(h, bed, g_sin, g_cos_face, dx, law, params, dry, tracer, drive, locked, n - NG - 1, False,
-                       True)
-    else:
-        for i in range(lo - 1, hi):
+    wall_left = lo == NG and bc_left == BC_WALL
+    wall_right = hi == n - NG and bc_right == BC_WALL
+    # (one call site of each per-face and per-cell function, for the compile time: both parts of `_span` run it)
+    for part in range(2):
+        a, b = _span(part, branch_free, lo - 1, hi, wall_left, wall_right)
+        for i in range(a, b):
             _lock_face(h, bed, g_sin, g_cos_face, dx, law, params, dry, tracer, drive, locked, i,
                        i == NG - 1 and bc_left == BC_WALL, i == n - NG - 1 and bc_right == BC_WALL)
     for i in range(lo - 1, hi):
         criterion[i] = locked[i]
-    if branch_free:
-        for i in (NG, n - NG - 1):
-            if lo <= i < hi and ((i == NG and bc_left == BC_WALL) or (i == n - NG - 1 and bc_right == BC_WALL)):
-                _cell_still(h, q, g_cos_face, dt, law, params, dry, tracer, drive, still, hold, fresh_stage, i,
-                            i == NG and bc_left == BC_WALL, i == n - NG - 1 and bc_right == BC_WALL)
-    else:
-        for i in range(lo, hi):
+    for part in range(2):
+        a, b = _span(part, branch_free, lo, hi, wall_left, wall_right)
+        for i in range(a, b):
             _cell_still(h, q, g_cos_face, dt, law, params, dry, tracer, drive, still, hold, fresh_stage, i,
                         i == NG and bc_left == BC_WALL, i == n - NG - 1 and bc_right == BC_WALL)
     # (a window that reaches a boundary holds at least NG cells, and periodic edges compute every cell: `_window`)
