@@ -377,6 +377,11 @@ def lock_interfaces(h, q, bed, g_sin, g_cos_face, dx, dt, law, params, dry, bc_l
         for i in range(a, b):
             _cell_still(h, q, g_cos_face, dt, law, params, dry, tracer, drive, still, hold, fresh_stage, i,
                         i == NG and bc_left == BC_WALL, i == n - NG - 1 and bc_right == BC_WALL)
+    # the dry cells just outside the window, as the whole chute would flag them (their rows hold older values)
+    for i in (lo - 1, hi):
+        if NG <= i < n - NG:
+            still[i] = 1.0
+            hold[i] = 0.0
     # (a window that reaches a boundary holds at least NG cells, and periodic edges compute every cell: `_window`)
     for k in range(NG):
         if lo == NG:
