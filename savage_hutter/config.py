@@ -446,8 +446,10 @@ def _validate_boundary(table, sides=("left", "right")) -> dict:
         if not isinstance(value, dict) or set(value) != {"inflow"} or not isinstance(value["inflow"], dict):
             raise ConfigError(path, 'must be "wall", "outflow", "periodic" or { inflow = { ... } }')
         inflow = validate_table(f"{path}.inflow", value["inflow"], INFLOW)
-        given = {k for k in ("thickness", "velocity", "flux", "file") if k in value["inflow"]}
-        if given not in ({"thickness", "velocity"}, {"flux"}, {"file"}):
+        # (a list: the keys of a set come out in an order that differs between processes, and the config echoed
+        # into the NetCDF file with them)
+        given = [k for k in ("thickness", "velocity", "flux", "file") if k in value["inflow"]]
+        if set(given) not in ({"thickness", "velocity"}, {"flux"}, {"file"}):
             raise ConfigError(f"{path}.inflow", "give thickness and velocity, or flux, or file")
         for key in ("thickness", "velocity", "flux"):
             if key in given and inflow[key] < 0:

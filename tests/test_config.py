@@ -1,7 +1,9 @@
 """Config validation details: defaults, overrides, law keys, round trip of the stored config."""
 from __future__ import annotations
 
+import os
 import tomllib
+from pathlib import Path
 
 import pytest
 
@@ -64,3 +66,21 @@ def test_2d_threads_key():
     with pytest.raises(ConfigError) as err:
         load_config(dict(raw, numerics={"threads": 10_000}))
     assert err.value.key == "numerics.threads"
+
+
+def test_inflow_keys_come_out_in_one_order_whatever_the_process():
+    """The validated inflow table lists its keys in a fixed order, not in a set's, whose order changes with the
+    process's string hashing (PYTHONHASHSEED): the config echoed into the NetCDF file is then the same in every
+    run."""
+    import subprocess
+    import sys
+
+    probe = ("from savage_hutter.config import load_config; from conftest import BASE, merged; "
+             "print(list(load_config(merged(BASE, boundary={'left': {'inflow': {'velocity': 1.0, 'thickness': 0.1}},"
+             " 'right': 'outflow'}))['boundary']['left']['inflow']))")
+    tests_dir = Path(__file__).resolve().parent
+    path = os.pathsep.join([str(tests_dir.parent), os.environ.get("PYTHONPATH", "")])
+    orders = {subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True,
+                             cwd=str(tests_dir), env={**os.environ, "PYTHONHASHSEED": str(seed), "PYTHONPATH": path}
+                             ).stdout.strip() for seed in range(6)}
+    assert orders == {"['thickness', 'velocity']"}

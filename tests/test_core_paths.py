@@ -14,6 +14,7 @@ from conftest import make_chute
 from savage_hutter.core import chute1d as kernels
 from savage_hutter.core.boundary1d import NG
 from savage_hutter.core.friction_projection import project_momentum
+from savage_hutter.core.riemann import hll_flux, hll_flux_of_speeds, hll_wave_speeds, largest_speed
 from savage_hutter.friction.dispatch import COULOMB
 
 
@@ -42,13 +43,15 @@ boxes = st.lists(st.tuples(st.integers(0, 159), st.integers(1, 12), st.floats(1e
        left=st.sampled_from(["wall", "outflow"]), right=st.sampled_from(["wall", "outflow"]),
        bed=st.sampled_from([0.0, 0.3]), chunks=st.sampled_from([1, 7]),
        switch=st.sampled_from([kernels.set_every_cell, kernels.set_general_paths]),
-       limiter=st.sampled_from(["minmod", "van_leer", "mc"]), curved=st.booleans())
+       limiter=st.sampled_from(["minmod", "van_leer", "mc"]), curved=st.booleans(), negative_zeros=st.booleans(),
+       trim=st.booleans())
 def test_fast_paths_give_the_bits_of_the_general_code(boxes, order, theta, delta, left, right, bed, chunks, switch,
-                                                       limiter, curved):
+                                                       limiter, curved, negative_zeros, trim):
     """Releases anywhere on a 160-cell chute (at its edges too), moving or at rest, walls and outflow edges, a bed
-    bump, a curved bed, both orders and every limiter, in one call or in chunks of 7 steps: state, peaks, budgets,
-    time and step count bit for bit equal to the run that computes every cell (set_every_cell) or that takes the
-    general per-cell code (set_general_paths)."""
+    bump, a curved bed, both orders and every limiter, dry cells holding -0.0, in one call or in chunks of 7 steps,
+    with the rear of the flow removed between chunks (a caller changing the state, as the erosion model does, so
+    that the window shrinks): state, peaks, budgets, time and step count bit for bit equal to the run that
+    computes every cell (set_every_cell) or that takes the general per-cell code (set_general_paths)."""
     cells = 160
 
     def make():
@@ -60,8 +63,8 @@ def test_fast_paths_give_the_bits_of_the_general_code(boxes, order, theta, delta
                            initial={"shape": "box", "x_start": 0.0, "x_end": 0.1, "thickness": 1.0},
                            friction={"law": "coulomb", "delta_deg": delta},
                            numerics={"order": order, "limiter": limiter}, boundary={"left": left, "right": right})
-        chute.h[:] = 0.0
-        chute.q[:] = 0.0
+        chute.h[:] = -0.0 if negative_zeros else 0.0
+        chute.q[:] = -0.0 if negative_zeros else 0.0
         for start, width, h, u in boxes:
             cells_ = slice(NG + start, NG + min(start + width, cells))
             chute.h[cells_] = h
@@ -78,6 +81,12 @@ def test_fast_paths_give_the_bits_of_the_general_code(boxes, order, theta, delta
         _assert_same_bits(windowed, every)
         if status != kernels.STATUS_STEP_LIMIT:
             break
+        wet = np.nonzero(windowed.h[NG:-NG] != 0.0)[0]
+        if trim and wet.size > 3:
+            rear = slice(NG, NG + wet[wet.size // 3])
+            for chute in (windowed, every):
+                chute.h[rear] = 0.0
+                chute.q[rear] = 0.0
 
 
 @pytest.mark.parametrize("side", ["left", "right"])
@@ -113,6 +122,8 @@ def test_window_is_the_wet_cells_and_a_halo():
     assert kernels._window(500, 510, n, False, False, True) == (500 - halo, n - NG)
     assert kernels._window(500, 510, n, True, False, False) == (NG, n - NG)
     assert kernels._window(-1, -1, n, False, False, False) == (NG, 3 * NG)
+    assert kernels._window(-1, -1, n, False, False, True) == (n - 3 * NG, n - NG)
+    assert kernels._window(-1, -1, n, False, True, True) == (NG, n - NG)
     assert kernels._wet_extent(np.zeros(n), np.zeros(n), NG, n - NG) == (-1, -1)
     h = np.zeros(n)
     q = np.zeros(n)
@@ -197,3 +208,42 @@ def test_coulomb_locks_give_the_bits_of_the_per_cell_code(fresh_stage):
     for name, fast, general in zip(("drive", "locked", "still", "hold"), rows[:4], rows[4:]):
         assert np.array_equal(fast, general), name
     assert 0 < np.count_nonzero(rows[1][lo - 1:hi]) < hi - lo + 1
+
+
+@njit(error_model="numpy")
+def _fluxes_both_ways(h_l, u_l, h_r, u_r, k, chi, out):
+    for j in range(h_l.size):
+        s_l, s_r = hll_wave_speeds(h_l[j], u_l[j], h_r[j], u_r[j], k[j], chi[j])
+        out[0, j], out[1, j], out[2, j] = hll_flux_of_speeds(h_l[j], u_l[j], h_r[j], u_r[j], k[j], chi[j], s_l, s_r)
+        out[3, j], out[4, j], out[5, j] = hll_flux(h_l[j], u_l[j], h_r[j], u_r[j], k[j], chi[j])
+
+
+@njit(error_model="numpy")
+def _largest_two_ways(values, a, b):
+    sequential = 0.0
+    for j in range(a, b):
+        sequential = max(sequential, values[j])
+    return largest_speed(values, a, b), sequential
+
+
+def test_branch_free_hll_and_largest_speed_give_the_bits_of_the_reference():
+    """riemann.hll_flux_of_speeds (the vectorised form both solvers use) against the branching riemann.hll_flux on
+    random states: wet, dry (0 and -0.0) and one-sided, supersonic both ways, shape factors 1 and 1.2; and
+    largest_speed against a sequential max, NaN ignored, over ranges of every length modulo 4."""
+    rng = np.random.default_rng(5)
+    n = 20000
+    h_l, h_r = (rng.choice([0.0, -0.0, 1e-9, 1.0], n, p=[0.2, 0.05, 0.05, 0.7]) * rng.uniform(0.1, 3.0, n)
+                for _ in range(2))
+    u_l, u_r = (rng.normal(0.0, 6.0, n) for _ in range(2))
+    k = rng.uniform(0.5, 10.0, n)
+    chi = rng.choice([1.0, 1.2], n)
+    out = np.empty((6, n))
+    _fluxes_both_ways(h_l, u_l, h_r, u_r, k, chi, out)
+    assert np.array_equal(out[:3], out[3:])
+    assert np.array_equal(np.signbit(out[:3]), np.signbit(out[3:]))
+    speeds = np.abs(rng.normal(0.0, 3.0, 103))
+    speeds[[5, 40]] = np.nan
+    for a in range(4):
+        for b in range(a, a + 9):
+            fast, sequential = _largest_two_ways(speeds, a, b + 90)
+            assert fast == sequential

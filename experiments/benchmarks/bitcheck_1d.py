@@ -7,7 +7,9 @@ Runs every 1D Saint-Venant config shipped under experiments/ (erosion-coupled an
 scenes included; the reduced models, which have kernels of their own, are left out) and the synthetic scenes
 below through `savage_hutter.runner.run` (config -> NetCDF), in one process per tree (PYTHONPATH = the tree),
 with t_end capped at --t-cap (default 30 s). Compares every data variable and coordinate of the two NetCDF files
-with np.array_equal (NaN equal to NaN) and the sign bits of float variables. Exit status 1 on any difference.
+with np.array_equal (NaN equal to NaN) and the sign bits of float variables, and their global attributes (step
+count, boundary budgets, status) but the wall time. Exit status 1 on any difference, on a scene that fails in
+both trees, and when no scene was compared.
 """
 from __future__ import annotations
 
@@ -92,7 +94,7 @@ CHILD = r"""
 import json, sys, math, traceback
 from pathlib import Path
 from savage_hutter.config import load_config
-from savage_hutter.runner import run, uses_model
+from savage_hutter.runner import run
 jobs = json.loads(sys.argv[1])
 out_dir = Path(sys.argv[2])
 t_cap = float(sys.argv[3])
@@ -129,6 +131,11 @@ def compare(path_a: Path, path_b: Path) -> list[str]:
 
     diffs = []
     with xr.open_dataset(path_a) as a, xr.open_dataset(path_b) as b:
+        # the run's global attributes (steps, boundary budgets, status), but for its wall time, the creation time
+        # and the version
+        for key in sorted((set(a.attrs) | set(b.attrs)) - {"wall_time_s", "history", "source"}):
+            if str(a.attrs.get(key)) != str(b.attrs.get(key)):
+                diffs.append(f"attribute {key}: {a.attrs.get(key)!r} vs {b.attrs.get(key)!r}")
         names = sorted(set(a.variables) | set(b.variables))
         for v in names:
             if v not in a.variables or v not in b.variables:
@@ -182,6 +189,8 @@ def main() -> int:
                 continue
             if ra != "ok":
                 print(f"  -- {name}: {ra}")
+                if not ra.startswith("skipped"):
+                    failures += 1  # the same error in both trees checks nothing
                 continue
             file = name.replace("/", "__") + ".nc"
             diffs = compare(out_a / file, out_b / file)
@@ -191,8 +200,8 @@ def main() -> int:
                 print(f"DIFF {name}: " + "; ".join(diffs))
             else:
                 print(f"  ok {name}")
-        print(f"{compared} scenes compared, {failures} with differences")
-        return 1 if failures else 0
+        print(f"{compared} scenes compared, {failures} with differences or errors")
+        return 1 if failures or compared == 0 else 0
 
 
 def _toml_value(value) -> str:

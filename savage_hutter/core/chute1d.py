@@ -370,8 +370,9 @@ def lock_interfaces(h, q, bed, g_sin, g_cos_face, dx, dt, law, params, dry, bc_l
         for i in range(a, b):
             _lock_face(h, bed, g_sin, g_cos_face, dx, law, params, dry, tracer, drive, locked, i,
                        i == NG - 1 and bc_left == BC_WALL, i == n - NG - 1 and bc_right == BC_WALL)
-    for i in range(lo - 1, hi):
-        criterion[i] = locked[i]
+    for k in range(hi - lo + 1):
+        face = np.uint64(lo - 1 + k)  # unsigned: no wrap-around test per access, the loop vectorises
+        criterion[face] = locked[face]
     for part in range(2):
         a, b = _span(part, branch_free, lo, hi, wall_left, wall_right)
         for i in range(a, b):
@@ -398,9 +399,10 @@ def lock_interfaces(h, q, bed, g_sin, g_cos_face, dx, dt, law, params, dry, bc_l
                 still[n - NG + k] = 1.0 if q[n - NG + k] == 0.0 else 0.0
             else:
                 still[n - NG + k] = still[n - NG - 1 - k]
-    for i in range(lo - 1, hi):
-        if still[i] == 0.0 or still[i + 1] == 0.0:
-            locked[i] = 0.0
+    for k in range(hi - lo + 1):
+        face = np.uint64(lo - 1 + k)
+        right = np.uint64(lo + k)
+        locked[face] = 0.0 if (still[face] == 0.0) | (still[right] == 0.0) else locked[face]
 
 
 @njit(inline="always", cache=True, error_model="numpy")
@@ -408,10 +410,11 @@ def _coulomb_projection(q_tilde, tau, mu, g_n, h_source, at_rest):
     """(q, iterate): `friction_projection.project_momentum` for Coulomb friction (static and basal stress
     mu g_n h, friction/coulomb.py) without branches, with its arithmetic: q = 0 where the impulse stops the cell
     (tau tau_b >= |q~|, or |q~| <= tau tau_b for a cell at rest), else the first regula falsi step from [0, |q~|]
-    with the sign of q~. iterate: project_momentum would take more steps (|f| > 1e-14 |q~| after the first, or a
-    non-finite value), and q may not be its result. For Coulomb the first step is the root in exact arithmetic
-    and |f| stays within a few ulps of |q~| in floating point, so this is a safety net: the tests
-    (tests/test_core_paths.py) and the shipped 1D scenes never reach it with finite values."""
+    with the sign of q~. iterate: project_momentum would take more steps (|f| > 1e-14 |q~| after the first, as
+    with a non-finite q~), and q may not be its result. For Coulomb the first step is the root in exact
+    arithmetic and |f| stays within a few ulps of |q~| in floating point, so this is a safety net: the tests
+    (tests/test_core_paths.py) and the shipped 1D scenes never reach it with finite values. With a NaN thickness
+    or stress q is NaN, as project_momentum's may be with other bits; such a stage is rejected anyway (bad)."""
     target = abs(q_tilde)
     stress = mu * g_n * h_source
     f_low = tau * stress - target
@@ -435,7 +438,7 @@ def _coulomb_cells(h_a, q_a, h_b, q_b, w_a, w_b, dt, dx, g_sin, g_cos, curvature
     """`stage_update`'s cells lo..hi-1 for Coulomb friction (coefficient mu) without viscosity, without branches
     (every case computed, one selected, with the same arithmetic), so that the loop vectorises: the stage's
     (h, q)_out, and general[i] = 1.0 where `project_momentum` would take more than one step of its root finder
-    (|f| > 1e-14 |q~| after the first, or a non-finite value), which `stage_update` then computes on its general
+    (|f| > 1e-14 |q~| after the first: `_coulomb_projection`), which `stage_update` then computes on its general
     path (0.0 elsewhere). For Coulomb the stress tau_b = mu g_n h does not depend on the speed, so the projection
     is q = 0 where the impulse stops the cell (tau tau_b >= |q~|, or |q~| <= tau tau_b for a cell at rest) and
     else the first regula falsi step from [0, |q~|], which is exact up to rounding. Output rows and all inputs
@@ -485,7 +488,6 @@ def stage_update(h_a, q_a, h_b, q_b, w_a, w_b, dt, dx, bed, g_sin, g_cos, g_cos_
     Returns the number of cells whose new thickness is negative beyond round-off, plus 10^9 for each
     non-finite value.
     """
-    n = h_b.shape[0]
     flux_h = work[_W_FH]
     flux_ql = work[_W_FQL]
     flux_qr = work[_W_FQR]
@@ -593,11 +595,10 @@ def stage_update(h_a, q_a, h_b, q_b, w_a, w_b, dt, dx, bed, g_sin, g_cos, g_cos_
         h_out[i] = h_new
         q_out[i] = q_new
     if not viscous:
-        for i in range(lo, hi):
-            if not (is_finite(h_out[i]) and is_finite(q_out[i])):
-                bad += 1000000000
-            elif h_out[i] < 0.0:
-                bad += 1
+        for k in range(hi - lo):
+            i = np.uint64(lo + k)  # unsigned, and no branch: the loop vectorises
+            finite = is_finite(h_out[i]) & is_finite(q_out[i])
+            bad += 1000000000 if not finite else (1 if h_out[i] < 0.0 else 0)
     if viscous:
         viscous_momentum(h_out, q_pred, work[_W_NU], locked, w_b * dt, dx, dry, bc_left, bc_right,
                          work[_W_AF], work[_W_CP], work[_W_DP], work[_W_VU], work[_W_VZ])
@@ -646,9 +647,9 @@ def _accept_cells(h, q, h_new, q_new, h_max, speed_max, dry, lo, hi):
         speed_max[i] = speed if speed > speed_max[i] else speed_max[i]
 
 
-# dry cells kept on each side of the wet cells in the computed window (`_window`): mass crosses at most one cell
-# per stage (CFL <= 1), so two stages leave the outer cell dry, and its neighbours' face values are those of a
-# dry cell
+# dry cells kept on each side of the wet cells in the computed window (`_window`): a face between two dry cells
+# carries no flux whatever the step, so the wet cells spread by at most one cell per stage, two per step, and the
+# outer cell stays dry with the face values of a dry cell (two cells pass tests/test_core_paths.py, one does not)
 WINDOW_HALO = 3
 
 
@@ -680,24 +681,18 @@ def _window(first, last, n, full, inflow_left, inflow_right):
     within the step); it holds at least 2 NG cells, so that the ghosts' still flags copy computed cells; `full`
     (periodic edges, the order-parameter law's A, which relaxes in dry cells too, viscosity's implicit solve)
     computes every interior cell."""
-    lo = NG
-    hi = n - NG
-    if full:
-        return lo, hi
-    if first >= 0:
-        lo = max(first - WINDOW_HALO, NG)
-        hi = min(last + 1 + WINDOW_HALO, n - NG)
-    else:
-        hi = NG
+    if full or (first < 0 and inflow_left and inflow_right):
+        return NG, n - NG
+    if first < 0:  # nothing wet: 2 NG cells at an inflow edge, or at the left
+        if inflow_right:
+            return max(n - 3 * NG, NG), n - NG
+        return NG, min(3 * NG, n - NG)
+    lo = max(first - WINDOW_HALO, NG)
+    hi = min(last + 1 + WINDOW_HALO, n - NG)
     if inflow_left or lo < 3 * NG:
         lo = NG
     if inflow_right or hi > n - 3 * NG:
         hi = n - NG
-    if hi - lo < 2 * NG:
-        if lo == NG:
-            hi = min(NG + 2 * NG, n - NG)
-        else:
-            lo = max(hi - 2 * NG, NG)
     return lo, hi
 
 
@@ -816,6 +811,12 @@ def advance(h, q, bed, g_sin, g_cos, g_cos_face, curvature, dx, time, t_stop, ma
             relax_tracer(h_new, bed, g_sin, g_cos, g_cos_face, dx, dt, params, dry, tracer)
             fill_tracer_ghosts(tracer, bc_left, bc_right, params[op_law.P_INFLOW])
         _accept_cells(h, q, h_new, q_new, h_max, speed_max, dry, lo, hi)
+        if steps == 0:
+            # the whole chute's first step writes q = +0.0 into every dry cell (a momentum of -0.0 from a caller
+            # becomes +0.0): so does the window's, outside it (the cells it computes are its outputs anyway)
+            for i in range(NG, n - NG):
+                if (i < lo or i >= hi) and q[i] == 0.0:
+                    q[i] = 0.0
         wet_first, wet_last = _wet_extent(h, q, lo, hi)
         budget[0] += dt * flow_in
         budget[1] += dt * flow_out
