@@ -8,7 +8,7 @@ scenes included; the reduced models, which have kernels of their own, are left o
 below through `savage_hutter.runner.run` (config -> NetCDF), in one process per tree (PYTHONPATH = the tree),
 with t_end capped at --t-cap (default 30 s). Compares every data variable and coordinate of the two NetCDF files
 with np.array_equal (NaN equal to NaN) and the sign bits of float variables, and their global attributes (step
-count, boundary budgets, status) but the wall time. Exit status 1 on any difference, on a scene that fails in
+count, boundary budgets, status) but the wall time, creation time, version and config echo. Exit status 1 on any difference, on a scene that fails in
 both trees, and when no scene was compared.
 """
 from __future__ import annotations
@@ -131,9 +131,9 @@ def compare(path_a: Path, path_b: Path) -> list[str]:
 
     diffs = []
     with xr.open_dataset(path_a) as a, xr.open_dataset(path_b) as b:
-        # the run's global attributes (steps, boundary budgets, status), but for its wall time, the creation time
-        # and the version
-        for key in sorted((set(a.attrs) | set(b.attrs)) - {"wall_time_s", "history", "source"}):
+        # the run's global attributes (steps, boundary budgets, status), but for its wall time, the creation time,
+        # the version and the config echoed (an input; a tree older than 4dbed45 lists inflow keys in a set's order)
+        for key in sorted((set(a.attrs) | set(b.attrs)) - {"wall_time_s", "history", "source", "config"}):
             if str(a.attrs.get(key)) != str(b.attrs.get(key)):
                 diffs.append(f"attribute {key}: {a.attrs.get(key)!r} vs {b.attrs.get(key)!r}")
         names = sorted(set(a.variables) | set(b.variables))

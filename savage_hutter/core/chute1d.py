@@ -439,7 +439,8 @@ def _coulomb_cells(h_a, q_a, h_b, q_b, w_a, w_b, dt, dx, g_sin, g_cos, curvature
     (every case computed, one selected, with the same arithmetic), so that the loop vectorises: the stage's
     (h, q)_out, and general[i] = 1.0 where `project_momentum` would take more than one step of its root finder
     (|f| > 1e-14 |q~| after the first: `_coulomb_projection`), which `stage_update` then computes on its general
-    path (0.0 elsewhere). For Coulomb the stress tau_b = mu g_n h does not depend on the speed, so the projection
+    path (0.0 elsewhere); returns their number (stage_update skips its general loop without them). For Coulomb
+    the stress tau_b = mu g_n h does not depend on the speed, so the projection
     is q = 0 where the impulse stops the cell (tau tau_b >= |q~|, or |q~| <= tau tau_b for a cell at rest) and
     else the first regula falsi step from [0, |q~|], which is exact up to rounding. Output rows and all inputs
     are arguments (rows taken from the work array inside the loop's function stopped it from vectorising);
@@ -447,6 +448,7 @@ def _coulomb_cells(h_a, q_a, h_b, q_b, w_a, w_b, dt, dx, g_sin, g_cos, curvature
     stops it."""
     ratio = dt / dx
     tau = w_b * dt
+    left = 0
     for k in range(hi - lo):
         i = np.uint64(lo + k)
         iw = np.uint64(lo + k - 1)
@@ -473,6 +475,36 @@ def _coulomb_cells(h_a, q_a, h_b, q_b, w_a, w_b, dt, dx, g_sin, g_cos, curvature
         h_out[i] = h_new
         q_out[i] = 0.0 if h_new <= dry else q_new  # films thinner than the dry threshold carry no momentum
         general[i] = 1.0 if iterate else 0.0
+        left += np.int64(iterate)
+    return left
+
+
+@njit(**KERNEL)
+def _held_fluxes(flux_h, flux_ql, flux_qr, press_l, press_r, adv_l, adv_r, locked, still, criterion, hold, drive,
+                 q_b, fresh_stage, lo, hi):
+    """The fluxes of the unlocked interfaces lo-1/2 .. hi-1/2 next to still material (`stage_update`'s comment
+    above its call): between two still cells in a fresh stage, no mass against the driving (each side its own
+    pressure); into a still cell that friction holds (the criterion holds, or it is held as a whole), the upwind
+    flux of the moving side. Without branches (each case computed, one selected, with the same arithmetic), so that
+    the loop vectorises; arrays as arguments and unsigned indices, as in `_coulomb_cells`."""
+    for k in range(hi - lo + 1):
+        i = np.uint64(lo - 1 + k)
+        ip = np.uint64(lo + k)
+        open_ = locked[i] == 0.0
+        still_l = still[i] != 0.0
+        still_r = still[ip] != 0.0
+        f_h = flux_h[i]
+        both = open_ & still_l & still_r & fresh_stage
+        cut = both & (drive[i] * f_h < 0.0)
+        into_right = open_ & (not both) & still_r & (not still_l) & ((criterion[i] != 0.0) | (hold[ip] != 0.0))
+        into_left = open_ & (not both) & still_l & (not still_r) & ((criterion[i] != 0.0) | (hold[i] != 0.0))
+        f_right = max(q_b[i], 0.0)
+        f_left = min(q_b[ip], 0.0)
+        flux_h[i] = 0.0 if cut else (f_right if into_right else (f_left if into_left else f_h))
+        flux_ql[i] = press_l[i] if cut else (press_l[i] + (adv_l[i] if f_right > 0.0 else 0.0) if into_right
+                                            else flux_ql[i])
+        flux_qr[i] = press_r[i] if cut else (press_r[i] + (adv_r[i] if f_left < 0.0 else 0.0) if into_left
+                                            else flux_qr[i])
 
 
 @njit(**NO_NRT)
@@ -496,7 +528,8 @@ def stage_update(h_a, q_a, h_b, q_b, w_a, w_b, dt, dx, bed, g_sin, g_cos, g_cos_
     ratio = dt / dx
     tracer = work[_W_TB]
     # Coulomb friction takes the branch-free loops of `_coulomb_locks` and `_coulomb_cells` (`set_general_paths`)
-    branch_free = law == COULOMB and work[_W_FLAG, 2] == 0.0
+    general_paths = work[_W_FLAG, 2] != 0.0
+    branch_free = law == COULOMB and not general_paths
     lock_interfaces(h_b, q_b, bed, g_sin, g_cos_face, dx, dt, law, params, dry, bc_left, bc_right, locked,
                     work[_W_DRV], work[_W_STILL], work[_W_OK], w_a == 0.0, tracer, work[_W_HOLD], lo, hi,
                     branch_free)
@@ -517,12 +550,14 @@ def stage_update(h_a, q_a, h_b, q_b, w_a, w_b, dt, dx, bed, g_sin, g_cos, g_cos_
     criterion = work[_W_OK]
     hold = work[_W_HOLD]
     drive = work[_W_DRV]
-    for i in range(lo - 1, hi):
+    if not general_paths:
+        _held_fluxes(flux_h, flux_ql, flux_qr, work[_W_PQL], work[_W_PQR], work[_W_AQL], work[_W_AQR], locked,
+                     still, criterion, hold, drive, q_b, w_a == 0.0, lo, hi)
+    for i in range(lo - 1, hi if general_paths else lo - 1):
+        # the per-face form of `_held_fluxes` (`set_general_paths`)
         if locked[i] != 0.0:
             continue
         if still[i] != 0.0 and still[i + 1] != 0.0 and w_a == 0.0:
-            # both sides still, the criterion broken: mass starts to move only the way the driving points
-            # (HLL's diffusion alone would spread the upslope face of a deposit uphill against gravity)
             if drive[i] * flux_h[i] < 0.0:
                 flux_h[i] = 0.0
                 flux_ql[i] = work[_W_PQL, i]
@@ -555,10 +590,11 @@ def stage_update(h_a, q_a, h_b, q_b, w_a, w_b, dt, dx, bed, g_sin, g_cos, g_cos_
     # projection takes more than one step of the root finder (general[i] = 1), which the loop below computes
     common = branch_free and not viscous
     general = work[_W_GENERAL]
+    left = hi - lo
     if common:
-        _coulomb_cells(h_a, q_a, h_b, q_b, w_a, w_b, dt, dx, g_sin, g_cos, curvature, params[0], dry, source_level,
-                       flux_h, flux_ql, flux_qr, source, locked, h_out, q_out, general, lo, hi)
-    for i in range(lo, hi):
+        left = _coulomb_cells(h_a, q_a, h_b, q_b, w_a, w_b, dt, dx, g_sin, g_cos, curvature, params[0], dry,
+                              source_level, flux_h, flux_ql, flux_qr, source, locked, h_out, q_out, general, lo, hi)
+    for i in range(lo, hi if left > 0 else lo):
         if common and general[i] == 0.0:
             continue
         f_left = 0.0 if locked[i - 1] != 0.0 else flux_h[i - 1]
@@ -908,6 +944,7 @@ def set_every_cell(work: np.ndarray, on: bool) -> None:
 
 def set_general_paths(work: np.ndarray, on: bool) -> None:
     """Make `advance` take the general per-cell code of `lock_interfaces` and `stage_update` for Coulomb friction
-    too (on) instead of their branch-free loops (`_coulomb_locks`, `_coulomb_cells`; the default), which give the
-    same bits: a check of those loops (tests/test_core_paths.py)."""
+    too (on), and the per-face form of `_held_fluxes` for every law, instead of their branch-free loops
+    (`_coulomb_locks`, `_coulomb_cells`, `_held_fluxes`; the default), which give the same bits: a check of those
+    loops (tests/test_core_paths.py)."""
     work[_W_FLAG, 2] = 1.0 if on else 0.0
