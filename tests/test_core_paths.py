@@ -247,3 +247,42 @@ def test_branch_free_hll_and_largest_speed_give_the_bits_of_the_reference():
         for b in range(a, a + 9):
             fast, sequential = _largest_two_ways(speeds, a, b + 90)
             assert fast == sequential
+
+
+@njit(error_model="numpy")
+def _held_fluxes_per_face(flux_h, flux_ql, flux_qr, press_l, press_r, adv_l, adv_r, locked, still, criterion, hold,
+                          drive, q_b, fresh_stage, lo, hi):
+    # the rule as the per-face code of stage_update wrote it before `_held_fluxes` (385761f)
+    for i in range(lo - 1, hi):
+        if locked[i] != 0.0:
+            continue
+        if still[i] != 0.0 and still[i + 1] != 0.0 and fresh_stage:
+            if drive[i] * flux_h[i] < 0.0:
+                flux_h[i] = 0.0
+                flux_ql[i] = press_l[i]
+                flux_qr[i] = press_r[i]
+            continue
+        if still[i + 1] != 0.0 and still[i] == 0.0 and (criterion[i] != 0.0 or hold[i + 1] != 0.0):
+            flux_h[i] = max(q_b[i], 0.0)
+            flux_ql[i] = press_l[i] + (adv_l[i] if flux_h[i] > 0.0 else 0.0)
+        elif still[i] != 0.0 and still[i + 1] == 0.0 and (criterion[i] != 0.0 or hold[i] != 0.0):
+            flux_h[i] = min(q_b[i + 1], 0.0)
+            flux_qr[i] = press_r[i] + (adv_r[i] if flux_h[i] < 0.0 else 0.0)
+
+
+@pytest.mark.parametrize("fresh_stage", [True, False])
+def test_held_fluxes_give_the_bits_of_the_per_face_rule(fresh_stage):
+    """`_held_fluxes` against the per-face rule on random rows: locked and open faces, still and moving cells, the
+    criterion and the held flags, momenta of both signs and zero, and fluxes of zero and against the driving."""
+    rng = np.random.default_rng(3)
+    n = 5000
+    flux = [rng.choice([0.0, -0.0, 1.0], n, p=[0.2, 0.05, 0.75]) * rng.normal(0.0, 1.0, n) for _ in range(3)]
+    rows = [rng.normal(0.0, 1.0, n) for _ in range(4)]
+    flags = [rng.choice([0.0, 1.0], n, p=p) for p in ([0.6, 0.4], [0.5, 0.5], [0.5, 0.5], [0.6, 0.4])]
+    drive = rng.choice([0.0, 1.0], n, p=[0.1, 0.9]) * rng.normal(0.0, 1.0, n)
+    q_b = rng.choice([0.0, -0.0, 1.0], n, p=[0.2, 0.1, 0.7]) * rng.normal(0.0, 1.0, n)
+    fast = [f.copy() for f in flux]
+    kernels._held_fluxes(*fast, *rows, *flags, drive, q_b, fresh_stage, 3, n - 3)
+    _held_fluxes_per_face(*flux, *rows, *flags, drive, q_b, fresh_stage, 3, n - 3)
+    for a, b in zip(fast, flux):
+        assert np.array_equal(a, b) and np.array_equal(np.signbit(a), np.signbit(b))

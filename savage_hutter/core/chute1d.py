@@ -528,8 +528,7 @@ def stage_update(h_a, q_a, h_b, q_b, w_a, w_b, dt, dx, bed, g_sin, g_cos, g_cos_
     ratio = dt / dx
     tracer = work[_W_TB]
     # Coulomb friction takes the branch-free loops of `_coulomb_locks` and `_coulomb_cells` (`set_general_paths`)
-    general_paths = work[_W_FLAG, 2] != 0.0
-    branch_free = law == COULOMB and not general_paths
+    branch_free = law == COULOMB and work[_W_FLAG, 2] == 0.0
     lock_interfaces(h_b, q_b, bed, g_sin, g_cos_face, dx, dt, law, params, dry, bc_left, bc_right, locked,
                     work[_W_DRV], work[_W_STILL], work[_W_OK], w_a == 0.0, tracer, work[_W_HOLD], lo, hi,
                     branch_free)
@@ -550,25 +549,8 @@ def stage_update(h_a, q_a, h_b, q_b, w_a, w_b, dt, dx, bed, g_sin, g_cos, g_cos_
     criterion = work[_W_OK]
     hold = work[_W_HOLD]
     drive = work[_W_DRV]
-    if not general_paths:
-        _held_fluxes(flux_h, flux_ql, flux_qr, work[_W_PQL], work[_W_PQR], work[_W_AQL], work[_W_AQR], locked,
-                     still, criterion, hold, drive, q_b, w_a == 0.0, lo, hi)
-    for i in range(lo - 1, hi if general_paths else lo - 1):
-        # the per-face form of `_held_fluxes` (`set_general_paths`)
-        if locked[i] != 0.0:
-            continue
-        if still[i] != 0.0 and still[i + 1] != 0.0 and w_a == 0.0:
-            if drive[i] * flux_h[i] < 0.0:
-                flux_h[i] = 0.0
-                flux_ql[i] = work[_W_PQL, i]
-                flux_qr[i] = work[_W_PQR, i]
-            continue
-        if still[i + 1] != 0.0 and still[i] == 0.0 and (criterion[i] != 0.0 or hold[i + 1] != 0.0):
-            flux_h[i] = max(q_b[i], 0.0)
-            flux_ql[i] = work[_W_PQL, i] + (work[_W_AQL, i] if flux_h[i] > 0.0 else 0.0)
-        elif still[i] != 0.0 and still[i + 1] == 0.0 and (criterion[i] != 0.0 or hold[i] != 0.0):
-            flux_h[i] = min(q_b[i + 1], 0.0)
-            flux_qr[i] = work[_W_PQR, i] + (work[_W_AQR, i] if flux_h[i] < 0.0 else 0.0)
+    _held_fluxes(flux_h, flux_ql, flux_qr, work[_W_PQL], work[_W_PQR], work[_W_AQL], work[_W_AQR], locked, still,
+                 criterion, hold, drive, q_b, w_a == 0.0, lo, hi)
     bad = 0
     carry = law == ORDER_PARAMETER
     if carry:
@@ -590,11 +572,12 @@ def stage_update(h_a, q_a, h_b, q_b, w_a, w_b, dt, dx, bed, g_sin, g_cos, g_cos_
     # projection takes more than one step of the root finder (general[i] = 1), which the loop below computes
     common = branch_free and not viscous
     general = work[_W_GENERAL]
-    left = hi - lo
-    if common:
-        left = _coulomb_cells(h_a, q_a, h_b, q_b, w_a, w_b, dt, dx, g_sin, g_cos, curvature, params[0], dry,
-                              source_level, flux_h, flux_ql, flux_qr, source, locked, h_out, q_out, general, lo, hi)
-    for i in range(lo, hi if left > 0 else lo):
+    end = hi
+    if common and _coulomb_cells(h_a, q_a, h_b, q_b, w_a, w_b, dt, dx, g_sin, g_cos, curvature, params[0], dry,
+                                 source_level, flux_h, flux_ql, flux_qr, source, locked, h_out, q_out, general, lo,
+                                 hi) == 0:
+        end = lo  # no cell left to the general code: its loop is skipped
+    for i in range(lo, end):
         if common and general[i] == 0.0:
             continue
         f_left = 0.0 if locked[i - 1] != 0.0 else flux_h[i - 1]
@@ -944,7 +927,7 @@ def set_every_cell(work: np.ndarray, on: bool) -> None:
 
 def set_general_paths(work: np.ndarray, on: bool) -> None:
     """Make `advance` take the general per-cell code of `lock_interfaces` and `stage_update` for Coulomb friction
-    too (on), and the per-face form of `_held_fluxes` for every law, instead of their branch-free loops
-    (`_coulomb_locks`, `_coulomb_cells`, `_held_fluxes`; the default), which give the same bits: a check of those
-    loops (tests/test_core_paths.py)."""
+    too (on) instead of their branch-free loops (`_coulomb_locks`, `_coulomb_cells`; the default), which give the
+    same bits: a check of those loops (tests/test_core_paths.py, which also checks `_held_fluxes` against the
+    per-face rule)."""
     work[_W_FLAG, 2] = 1.0 if on else 0.0
